@@ -1,0 +1,1 @@
+//! Bisection for the largest delay that a criterion certifies.

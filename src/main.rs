@@ -1,0 +1,4 @@
+//! The `delaycert` binary: everything lives in the library's `cli` module.
+fn main() -> std::process::ExitCode {
+    delaycert::cli::main()
+}
