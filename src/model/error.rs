@@ -1,5 +1,7 @@
 //! Typed errors for reading and validating topology files. Each variant carries the file, the
 //! field (a JSON path), and enough context for a message that says how to fix the input.
+//!
+//! `Display` is the user's message: `<file>: <field>: <what is wrong>; <how to fix>`.
 
 use std::fmt;
 
@@ -7,9 +9,42 @@ use std::fmt;
 #[derive(Debug)]
 pub enum ModelError {
     /// The file could not be read.
-    Io { path: String, source: std::io::Error },
+    Io {
+        path: String,
+        source: std::io::Error,
+    },
     /// A field is invalid. `field` is a JSON path (`controller.eta1`, `graph.adjacency[2][3]`).
-    Invalid { path: String, field: String, message: String },
+    Invalid {
+        path: String,
+        field: String,
+        message: String,
+    },
+    /// The file is not JSON; `line` and `column` are 1-based, as serde_json reports them.
+    Syntax {
+        path: String,
+        line: usize,
+        column: usize,
+        message: String,
+    },
+}
+
+impl ModelError {
+    /// Shorthand for [`ModelError::Invalid`].
+    pub fn invalid(path: &str, field: impl Into<String>, message: impl Into<String>) -> ModelError {
+        ModelError::Invalid {
+            path: path.to_string(),
+            field: field.into(),
+            message: message.into(),
+        }
+    }
+
+    /// The field (JSON path) the error is about, when there is one.
+    pub fn field(&self) -> Option<&str> {
+        match self {
+            ModelError::Invalid { field, .. } => Some(field),
+            _ => None,
+        }
+    }
 }
 
 impl fmt::Display for ModelError {
@@ -17,6 +52,10 @@ impl fmt::Display for ModelError {
         match self {
             ModelError::Io { path, source } => write!(f, "{path}: cannot read file: {source}"),
             ModelError::Invalid { path, field, message } => write!(f, "{path}: {field}: {message}"),
+            ModelError::Syntax { path, line, column, message } => write!(
+                f,
+                "{path}: line {line}, column {column}: not valid JSON: {message}; fix the syntax at that place"
+            ),
         }
     }
 }

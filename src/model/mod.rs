@@ -7,6 +7,8 @@
 
 pub mod closed_loop;
 pub mod error;
+pub mod fleet;
+pub mod graph;
 pub mod scenario;
 pub mod topology;
 

@@ -1,0 +1,199 @@
+//! Graph facts of the communication topology: in-degrees, the Laplacian `L = D - A`
+//! (paper section 3, math.md section 1), reachability along the direction information flows,
+//! directed spanning trees and which ships the pinned ships reach.
+//!
+//! Convention (formats.md): `a_ij > 0` means ship i receives from ship j, so information flows
+//! along the edge `j -> i`. A directed spanning tree exists when some ship (a root) reaches
+//! every other ship along such edges; with pinning `B`, `L + B` is nonsingular exactly when
+//! every ship is reached from some pinned ship.
+
+use faer::Mat;
+
+/// In-degree of each ship, `d_i = sum_j a_ij`.
+pub fn in_degrees(adjacency: &Mat<f64>) -> Vec<f64> {
+    (0..adjacency.nrows())
+        .map(|i| (0..adjacency.ncols()).map(|j| adjacency[(i, j)]).sum())
+        .collect()
+}
+
+/// The Laplacian `L = D - A` of an adjacency matrix.
+pub fn laplacian(adjacency: &Mat<f64>) -> Mat<f64> {
+    let d = in_degrees(adjacency);
+    Mat::from_fn(adjacency.nrows(), adjacency.ncols(), |i, j| {
+        if i == j {
+            d[i] - adjacency[(i, j)]
+        } else {
+            -adjacency[(i, j)]
+        }
+    })
+}
+
+/// Adjacency lists of the information flow: `out[j]` holds every i with `a_ij > 0` (i hears j).
+fn listeners(adjacency: &Mat<f64>) -> Vec<Vec<usize>> {
+    let n = adjacency.nrows();
+    let mut out = vec![Vec::new(); n];
+    for i in 0..n {
+        for j in 0..n {
+            if i != j && adjacency[(i, j)] > 0.0 {
+                out[j].push(i);
+            }
+        }
+    }
+    out
+}
+
+fn reach(out: &[Vec<usize>], sources: &[usize]) -> Vec<bool> {
+    let mut seen = vec![false; out.len()];
+    let mut stack: Vec<usize> = Vec::new();
+    for &s in sources {
+        if !seen[s] {
+            seen[s] = true;
+            stack.push(s);
+        }
+    }
+    while let Some(j) = stack.pop() {
+        for &i in &out[j] {
+            if !seen[i] {
+                seen[i] = true;
+                stack.push(i);
+            }
+        }
+    }
+    seen
+}
+
+/// Which ships information from `sources` reaches (sources included).
+pub fn reached_from(adjacency: &Mat<f64>, sources: &[usize]) -> Vec<bool> {
+    reach(&listeners(adjacency), sources)
+}
+
+/// What the graph says about directed spanning trees.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct SpanningTrees {
+    /// Ships that reach every other ship (possible roots of a directed spanning tree), ascending.
+    /// Empty when the graph has no directed spanning tree.
+    pub roots: Vec<usize>,
+    /// Groups of ships that receive from no ship outside the group (the source strongly
+    /// connected components), each ascending, ordered by their lowest ship. Exactly one group
+    /// (equal to `roots`) when a spanning tree exists.
+    pub source_groups: Vec<Vec<usize>>,
+    /// Ships not reached from `best_root` (empty when a spanning tree exists).
+    pub unreached: Vec<usize>,
+    /// A ship that reaches the most ships among the first source groups (lowest index on ties).
+    pub best_root: usize,
+}
+
+/// Strongly connected components of the information-flow graph (Kosaraju, iterative),
+/// as a component id per ship.
+fn components(out: &[Vec<usize>]) -> (Vec<usize>, usize) {
+    let n = out.len();
+    let mut inc = vec![Vec::new(); n];
+    for (j, ls) in out.iter().enumerate() {
+        for &i in ls {
+            inc[i].push(j);
+        }
+    }
+    // First pass: finishing order on the forward graph.
+    let mut visited = vec![false; n];
+    let mut order = Vec::with_capacity(n);
+    for s in 0..n {
+        if visited[s] {
+            continue;
+        }
+        visited[s] = true;
+        let mut stack = vec![(s, 0usize)];
+        while let Some(&mut (v, ref mut k)) = stack.last_mut() {
+            if *k < out[v].len() {
+                let w = out[v][*k];
+                *k += 1;
+                if !visited[w] {
+                    visited[w] = true;
+                    stack.push((w, 0));
+                }
+            } else {
+                order.push(v);
+                stack.pop();
+            }
+        }
+    }
+    // Second pass: reverse graph in reverse finishing order.
+    let mut comp = vec![usize::MAX; n];
+    let mut count = 0;
+    for &s in order.iter().rev() {
+        if comp[s] != usize::MAX {
+            continue;
+        }
+        comp[s] = count;
+        let mut stack = vec![s];
+        while let Some(v) = stack.pop() {
+            for &w in &inc[v] {
+                if comp[w] == usize::MAX {
+                    comp[w] = count;
+                    stack.push(w);
+                }
+            }
+        }
+        count += 1;
+    }
+    (comp, count)
+}
+
+/// Finds the spanning-tree roots, the source groups and, when there is no spanning tree, the
+/// ships that the best candidate root does not reach. Linear in ships plus edges (plus one
+/// search per source group for the first 64 groups).
+pub fn spanning_trees(adjacency: &Mat<f64>) -> SpanningTrees {
+    let n = adjacency.nrows();
+    let out = listeners(adjacency);
+    let (comp, count) = components(&out);
+    // A component is a source when no edge enters it from another component.
+    let mut has_input = vec![false; count];
+    for (j, ls) in out.iter().enumerate() {
+        for &i in ls {
+            if comp[i] != comp[j] {
+                has_input[comp[i]] = true;
+            }
+        }
+    }
+    let mut groups: Vec<Vec<usize>> = vec![Vec::new(); count];
+    for v in 0..n {
+        if !has_input[comp[v]] {
+            groups[comp[v]].push(v);
+        }
+    }
+    let mut source_groups: Vec<Vec<usize>> = groups.into_iter().filter(|g| !g.is_empty()).collect();
+    source_groups.sort_by_key(|g| g[0]);
+    if source_groups.len() == 1 {
+        let roots = source_groups[0].clone();
+        return SpanningTrees {
+            best_root: roots[0],
+            roots,
+            source_groups,
+            unreached: Vec::new(),
+        };
+    }
+    let mut best: Option<(usize, Vec<bool>, usize)> = None;
+    for g in source_groups.iter().take(64) {
+        let r = reach(&out, &[g[0]]);
+        let c = r.iter().filter(|&&x| x).count();
+        if best.as_ref().map_or(true, |b| c > b.2) {
+            best = Some((g[0], r, c));
+        }
+    }
+    let (best_root, seen, _) = best.unwrap_or((0, vec![true; n], n));
+    let unreached = (0..n).filter(|&i| !seen[i]).collect();
+    SpanningTrees {
+        roots: Vec::new(),
+        source_groups,
+        unreached,
+        best_root,
+    }
+}
+
+/// Joins ship names for a message: `asv2, asv5`.
+pub fn name_list(names: &[String], ships: &[usize]) -> String {
+    ships
+        .iter()
+        .map(|&i| names[i].as_str())
+        .collect::<Vec<_>>()
+        .join(", ")
+}
