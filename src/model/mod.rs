@@ -8,12 +8,15 @@
 pub mod closed_loop;
 pub mod error;
 pub mod fleet;
+pub mod formation;
 pub mod graph;
 pub mod scenario;
+pub mod summary;
 pub mod topology;
 
 pub use error::ModelError;
 pub use scenario::Scenario;
+pub use summary::system_summary;
 
 use faer::Mat;
 
