@@ -973,7 +973,7 @@ fn formation_section(
                         let pos: Vec<String> =
                             fit.positions.iter().map(|p| format!("{p:.3}")).collect();
                         parts.push(format!(
-                            "no positions reproduce `{axis}`: the least-squares best positions are [{}] m, leaving an RMS residual of {:.2} m and a worst of {:.2} m (between {} and {}: wanted {}, best {:.3})",
+                            "no positions reproduce `{axis}`: the least-squares best positions are [{}] m, leaving an RMS residual of {:.3} m and a worst of {:.3} m (between {} and {}: wanted {}, best {:.3})",
                             pos.join(", "),
                             fit.rms,
                             fit.worst,
