@@ -1,0 +1,51 @@
+//! Errors of the modelling layer. A solver outcome (infeasible, inconclusive) is not an
+//! error: see [`crate::Outcome`].
+
+use std::fmt;
+
+/// What went wrong while building or lowering a problem.
+#[derive(Clone, Debug, PartialEq)]
+pub enum SdpError {
+    /// A block matrix whose blocks do not tile: block `(row, col)` has the wrong shape.
+    BlockShape { row: usize, col: usize, expected: (usize, usize), found: (usize, usize) },
+    /// An LMI block matrix that is not symmetric: block `(row, col)` is not the transpose of
+    /// block `(col, row)` (or a diagonal block is not symmetric). `defect` is the largest
+    /// entry of `S - S^T` at a random point, relative to the largest entry of S.
+    Asymmetric { row: usize, col: usize, defect: f64 },
+    /// A variable used in a constraint or objective that belongs to another problem.
+    ForeignVariable { what: &'static str, id: usize },
+    /// A setting outside its valid range.
+    Setting { name: &'static str, value: String, reason: &'static str },
+    /// Clarabel refused the lowered problem (a bug in this crate if it ever happens).
+    Solver(String),
+    /// Writing an export file failed.
+    Io(String),
+}
+
+impl fmt::Display for SdpError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            SdpError::BlockShape { row, col, expected, found } => write!(
+                f,
+                "block ({row}, {col}) is {}x{} but its block row and column need {}x{}; \
+                 every block in a block row must have the same height and every block in a \
+                 block column the same width",
+                found.0, found.1, expected.0, expected.1
+            ),
+            SdpError::Asymmetric { row, col, defect } => write!(
+                f,
+                "the LMI is not symmetric: block ({row}, {col}) is not the transpose of block \
+                 ({col}, {row}) (relative defect {defect:.3e}); write both blocks explicitly, \
+                 e.g. `x.clone()` and `x.transpose()`; this crate never symmetrises silently"
+            ),
+            SdpError::ForeignVariable { what, id } => {
+                write!(f, "{what} variable #{id} does not belong to this problem; create variables with the problem they are used in")
+            }
+            SdpError::Setting { name, value, reason } => write!(f, "setting `{name}` = {value}: {reason}"),
+            SdpError::Solver(m) => write!(f, "Clarabel rejected the lowered problem: {m}"),
+            SdpError::Io(m) => write!(f, "{m}"),
+        }
+    }
+}
+
+impl std::error::Error for SdpError {}
