@@ -1,1 +1,333 @@
-//! Bisection for the largest delay that a criterion certifies.
+//! The search for the largest delay a criterion certifies.
+//!
+//! Feasibility of eq. 66 is monotone in the delay (math.md section 4: a certificate at `h` is a
+//! certificate for every delay in `(0, h]`), so the certified set is an interval `(0, tau_cert)`
+//! and bracketing is exact. The search keeps a bracket `[lower, upper]` where `lower` is the
+//! largest delay whose certificate has been *proven* by [`crate::verify`] (never merely claimed by
+//! the solver) and `upper` is the smallest delay that was not certified. When the exact delay
+//! margin `tau*` is known it is the initial `upper`: no sound certificate reaches it, so that end
+//! of the bracket costs no solve.
+//!
+//! Each probe returns the solver's optimal strictness margin `t(tau)` (positive when feasible).
+//! Once both ends carry a value, the next probe is the regula-falsi point of the threshold
+//! crossing (Illinois variant), safeguarded by bisection whenever interpolation does not at
+//! least halve the bracket every two steps; this needs fewer solves than plain bisection while
+//! keeping its worst case.
+
+/// What one probe of the criterion at a delay found.
+#[derive(Clone, Debug, PartialEq)]
+pub enum ProbeResult {
+    /// Certified and the certificate proven. `margin` is the solver's strictness margin minus
+    /// the acceptance threshold (positive), used only to place the next probe.
+    Proven { margin: f64 },
+    /// Not certified. `margin` is the solver's optimum minus the acceptance threshold
+    /// (non-positive) when known, used only to place the next probe.
+    NotCertified { margin: Option<f64> },
+    /// The solver could not decide, even after a retry with tightened settings.
+    Inconclusive { detail: String },
+}
+
+/// Which end of the bracket a probe replaced.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Side {
+    Lower,
+    Upper,
+}
+
+/// Settings of the bracket search.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SearchSettings {
+    /// Stop when `upper - lower <= tolerance * min(1, upper)` seconds: absolute for delays of a
+    /// second or more, relative for tiny margins. Default 1e-4.
+    pub tolerance: f64,
+    /// Upper end used when the exact margin is infinite or unknown: the search doubles from
+    /// [`SearchSettings::initial_guess`] up to this delay, seconds. Default 100.
+    pub max_delay: f64,
+    /// First probe when no finite upper bound is known, seconds. Default 1.
+    pub initial_guess: f64,
+    /// Hard cap on the number of probes. Default 60.
+    pub max_probes: usize,
+    /// Delays below this are not searched: when nothing is proven above it, the certified delay
+    /// is 0. Seconds, default 1e-6.
+    pub min_delay: f64,
+}
+
+impl Default for SearchSettings {
+    fn default() -> Self {
+        SearchSettings {
+            tolerance: 1e-4,
+            max_delay: 100.0,
+            initial_guess: 1.0,
+            max_probes: 60,
+            min_delay: 1e-6,
+        }
+    }
+}
+
+/// The outcome of a search.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SearchOutcome {
+    /// Largest proven delay (0 when none).
+    pub lower: f64,
+    /// Smallest delay not certified (the exact margin or `max_delay` when never probed above).
+    pub upper: f64,
+    /// Number of probes (SDP solves, retries not counted separately).
+    pub probes: usize,
+    /// Every probe in order: delay and result.
+    pub trace: Vec<(f64, ProbeResult)>,
+    /// Set when a probe stayed inconclusive; the search stopped there.
+    pub inconclusive: Option<String>,
+    /// True when the bracket closed to the tolerance.
+    pub converged: bool,
+}
+
+/// Finds the largest delay `h` in `(0, upper_bound)` for which `probe(h)` is proven.
+///
+/// `upper_bound` is the exact delay margin when finite (not probed: no sound certificate reaches
+/// it) or `None` (stable for every delay, or unknown): then the search doubles from
+/// `initial_guess` while probes succeed, up to `max_delay`.
+pub fn largest_certified_delay<F>(
+    upper_bound: Option<f64>,
+    settings: &SearchSettings,
+    mut probe: F,
+) -> SearchOutcome
+where
+    F: FnMut(f64) -> ProbeResult,
+{
+    let mut trace: Vec<(f64, ProbeResult)> = Vec::new();
+    let mut run = |tau: f64, trace: &mut Vec<(f64, ProbeResult)>| {
+        let r = probe(tau);
+        trace.push((tau, r.clone()));
+        r
+    };
+    // Bracket ends with the margin value seen there (for interpolation).
+    let mut lo = 0.0_f64;
+    let mut lo_margin: Option<f64> = None;
+    let mut hi: f64;
+    let mut hi_margin: Option<f64> = None;
+    let mut inconclusive = None;
+
+    match upper_bound {
+        Some(u) if u.is_finite() && u > 0.0 => hi = u,
+        _ => {
+            // Doubling phase: find a delay that is not certified, or reach max_delay.
+            let mut tau = settings.initial_guess.min(settings.max_delay);
+            hi = settings.max_delay;
+            loop {
+                if trace.len() >= settings.max_probes {
+                    break;
+                }
+                match run(tau, &mut trace) {
+                    ProbeResult::Proven { margin } => {
+                        lo = tau;
+                        lo_margin = Some(margin);
+                        if tau >= settings.max_delay {
+                            break;
+                        }
+                        tau = (2.0 * tau).min(settings.max_delay);
+                    }
+                    ProbeResult::NotCertified { margin } => {
+                        hi = tau;
+                        hi_margin = margin;
+                        break;
+                    }
+                    ProbeResult::Inconclusive { detail } => {
+                        hi = tau;
+                        inconclusive = Some(detail);
+                        break;
+                    }
+                }
+            }
+            if lo >= settings.max_delay || inconclusive.is_some() {
+                let probes = trace.len();
+                return SearchOutcome {
+                    lower: lo,
+                    upper: hi,
+                    probes,
+                    trace,
+                    inconclusive,
+                    converged: lo >= settings.max_delay,
+                };
+            }
+        }
+    }
+
+    let width_ok =
+        |lo: f64, hi: f64| hi - lo <= settings.tolerance * hi.min(1.0) || hi <= settings.min_delay;
+    // Illinois bookkeeping: which end the previous probe replaced, and the bracket widths.
+    let mut prev: Option<Side> = None;
+    let mut widths: Vec<f64> = vec![hi - lo];
+    while !width_ok(lo, hi) && trace.len() < settings.max_probes {
+        let mid = 0.5 * (lo + hi);
+        let mut tau = mid;
+        if let (Some(fl), Some(fh)) = (lo_margin, hi_margin) {
+            // Regula falsi on the signed margin: f(lo) > 0 (proven), f(hi) <= 0.
+            if fl > 0.0 && fh < 0.0 {
+                let cand = lo + (hi - lo) * fl / (fl - fh);
+                // Safeguard: stay away from the ends and fall back to bisection when the
+                // bracket has not halved over the last two probes.
+                let n = widths.len();
+                let stalled = n >= 3 && widths[n - 1] > 0.5 * widths[n - 3];
+                if cand.is_finite() && !stalled {
+                    tau = cand.clamp(lo + 0.02 * (hi - lo), hi - 0.02 * (hi - lo));
+                }
+            }
+        }
+        match run(tau, &mut trace) {
+            ProbeResult::Proven { margin } => {
+                lo = tau;
+                lo_margin = Some(margin);
+                if prev == Some(Side::Lower) {
+                    hi_margin = hi_margin.map(|m| 0.5 * m);
+                }
+                prev = Some(Side::Lower);
+            }
+            ProbeResult::NotCertified { margin } => {
+                hi = tau;
+                hi_margin = margin;
+                if prev == Some(Side::Upper) {
+                    lo_margin = lo_margin.map(|m| 0.5 * m);
+                }
+                prev = Some(Side::Upper);
+            }
+            ProbeResult::Inconclusive { detail } => {
+                inconclusive = Some(detail);
+                break;
+            }
+        }
+        widths.push(hi - lo);
+    }
+    let converged = width_ok(lo, hi) && inconclusive.is_none();
+    let probes = trace.len();
+    SearchOutcome {
+        lower: lo,
+        upper: hi,
+        probes,
+        trace,
+        inconclusive,
+        converged,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A synthetic criterion: proven below `h`, with a margin that is linear, or curved, in tau.
+    fn synthetic(h: f64, curved: bool) -> impl FnMut(f64) -> ProbeResult {
+        move |tau| {
+            let m = if curved {
+                (h - tau) * (1.0 + 3.0 * tau) * 1e-3
+            } else {
+                (h - tau) * 1e-3
+            };
+            if tau < h {
+                ProbeResult::Proven { margin: m }
+            } else {
+                ProbeResult::NotCertified { margin: Some(m) }
+            }
+        }
+    }
+
+    #[test]
+    fn finds_the_threshold_within_tolerance_and_never_above_it() {
+        for &(h, upper) in &[
+            (1.7693, 2.5508),
+            (0.998, 6.1726),
+            (0.01, 0.05),
+            (3.0, 3.0001),
+        ] {
+            for curved in [false, true] {
+                let s = SearchSettings::default();
+                let out = largest_certified_delay(Some(upper), &s, synthetic(h, curved));
+                assert!(out.converged, "{h} {curved}: {out:?}");
+                assert!(
+                    out.lower < h && out.lower > 0.0,
+                    "{h}: lower {} must be below the threshold",
+                    out.lower
+                );
+                assert!(
+                    out.upper >= h,
+                    "{h}: upper {} must not be below the threshold",
+                    out.upper
+                );
+                assert!(out.upper - out.lower <= s.tolerance * out.upper.min(1.0) + 1e-15);
+            }
+        }
+    }
+
+    #[test]
+    fn interpolation_needs_fewer_probes_than_bisection() {
+        // Plain bisection from [0, 2.5508] to 1e-4 needs ceil(log2(2.5508 / 1e-4)) = 15 probes.
+        let out = largest_certified_delay(
+            Some(2.5508),
+            &SearchSettings::default(),
+            synthetic(1.7693, true),
+        );
+        assert!(out.probes < 15, "{} probes: {:?}", out.probes, out.trace);
+    }
+
+    #[test]
+    fn without_margins_it_is_plain_bisection() {
+        let probe = |tau: f64| {
+            if tau < 1.0 {
+                ProbeResult::Proven { margin: 1.0 }
+            } else {
+                ProbeResult::NotCertified { margin: None }
+            }
+        };
+        let out = largest_certified_delay(Some(2.0), &SearchSettings::default(), probe);
+        assert!(out.converged && out.lower < 1.0 && out.upper >= 1.0);
+        assert_eq!(out.probes, 15); // ceil(log2(2 / 1e-4))
+    }
+
+    #[test]
+    fn no_upper_bound_doubles_then_brackets() {
+        let s = SearchSettings::default();
+        let out = largest_certified_delay(None, &s, synthetic(5.3, false));
+        assert!(
+            out.converged && out.lower < 5.3 && out.upper >= 5.3,
+            "{out:?}"
+        );
+        assert_eq!(out.trace[0].0, 1.0);
+    }
+
+    #[test]
+    fn certified_everywhere_stops_at_max_delay() {
+        let s = SearchSettings {
+            max_delay: 16.0,
+            ..SearchSettings::default()
+        };
+        let out = largest_certified_delay(None, &s, |_| ProbeResult::Proven { margin: 1.0 });
+        assert_eq!(out.lower, 16.0);
+        assert_eq!(out.probes, 5); // 1, 2, 4, 8, 16
+    }
+
+    #[test]
+    fn nothing_certified_gives_zero() {
+        let out = largest_certified_delay(Some(1.0), &SearchSettings::default(), |_| {
+            ProbeResult::NotCertified { margin: Some(-1.0) }
+        });
+        assert_eq!(out.lower, 0.0);
+        assert!(out.converged);
+    }
+
+    #[test]
+    fn an_inconclusive_probe_stops_the_search_and_keeps_the_proven_end() {
+        let probe = |tau: f64| {
+            if tau < 0.6 {
+                ProbeResult::Proven { margin: 1.0 }
+            } else if tau < 0.9 {
+                ProbeResult::Inconclusive {
+                    detail: "max iterations".into(),
+                }
+            } else {
+                ProbeResult::NotCertified { margin: None }
+            }
+        };
+        let out = largest_certified_delay(Some(2.0), &SearchSettings::default(), probe);
+        assert!(out.inconclusive.is_some());
+        assert!(!out.converged);
+        assert!(out.lower < 0.6);
+    }
+}
