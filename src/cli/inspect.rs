@@ -91,7 +91,7 @@ pub fn run(args: &InspectArgs) -> Result<ExitCode, CliError> {
     if let FormationSource::Spacing(check) = &details.formation {
         if !check.consistent() {
             eprintln!(
-                "warning: {}: formation.spacing is inconsistent (x: RMS {:.2} m, worst {:.2} m; y: RMS {:.2} m, worst {:.2} m); proceeding with the least-squares positions because --allow-inconsistent-spacing was given",
+                "warning: {}: formation.spacing is inconsistent (x: RMS {:.3} m, worst {:.3} m; y: RMS {:.3} m, worst {:.3} m); proceeding with the least-squares positions because --allow-inconsistent-spacing was given",
                 topology.path, check.x.rms, check.x.worst, check.y.rms, check.y.worst
             );
         }
@@ -345,7 +345,7 @@ fn fleet_text(o: &mut String, fleet: &Fleet, details: &LoadDetails) {
             } else {
                 let _ = writeln!(
                     o,
-                    "Formation    spacing matrices, INCONSISTENT (accepted by --allow-inconsistent-spacing): x RMS {:.2} m, worst {:.2} m; y RMS {:.2} m, worst {:.2} m. The controller settles with a permanent formation error of this size at any delay; the least-squares positions are used as offsets",
+                    "Formation    spacing matrices, INCONSISTENT (accepted by --allow-inconsistent-spacing): x RMS {:.3} m, worst {:.3} m; y RMS {:.3} m, worst {:.3} m. The controller settles with a permanent formation error of this size at any delay; the least-squares positions are used as offsets",
                     check.x.rms, check.x.worst, check.y.rms, check.y.worst
                 );
             }

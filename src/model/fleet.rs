@@ -42,6 +42,24 @@ impl FleetFields {
     }
 }
 
+/// `ship a is` / `ships a, b are`, for messages.
+fn ships_are(names: &[String], ships: &[usize]) -> String {
+    format!(
+        "{} {}",
+        ships_list(names, ships),
+        if ships.len() == 1 { "is" } else { "are" }
+    )
+}
+
+/// `ship a` / `ships a, b` (at most 20 names shown), for messages.
+fn ships_list(names: &[String], ships: &[usize]) -> String {
+    format!(
+        "{} {}",
+        if ships.len() == 1 { "ship" } else { "ships" },
+        name_list(names, ships)
+    )
+}
+
 /// Default ship names `ship1..shipN`.
 pub fn default_names(n: usize) -> Vec<String> {
     (1..=n).map(|i| format!("ship{i}")).collect()
@@ -110,6 +128,9 @@ pub fn build(
     for i in 0..n {
         for j in 0..n {
             let a = adjacency[(i, j)];
+            if a.is_finite() && a >= 0.0 && (i != j || a == 0.0) {
+                continue;
+            }
             let here = format!("{}[{}][{}]", fields.graph, i, j);
             if !a.is_finite() || a < 0.0 {
                 return Err(ModelError::invalid(
@@ -174,11 +195,11 @@ pub fn build(
             path,
             &fields.graph,
             format!(
-                "has no directed spanning tree, so the ships cannot agree on a formation: {} groups of ships hear nobody outside their group ({}{}); ships {} are not reached from {}; add links so that one ship's information reaches every ship",
+                "has no directed spanning tree, so the ships cannot agree on a formation: {} groups of ships hear nobody outside their group ({}{}); {} not reached from {}; add links so that one ship's information reaches every ship",
                 trees.source_groups.len(),
                 groups.join(", "),
                 if trees.source_groups.len() > 10 { ", ..." } else { "" },
-                name_list(&names, &trees.unreached),
+                ships_are(&names, &trees.unreached),
                 names[trees.best_root],
             ),
         ));
@@ -193,8 +214,8 @@ pub fn build(
                 path,
                 &fields.pinning,
                 format!(
-                    "ships {} cannot receive the reference velocity: no pinned ship ({}) reaches them, so L + B is singular; pin one of the spanning-tree roots ({roots}) or set pinning to 0 for all ships",
-                    name_list(&names, &lost),
+                    "{} cannot receive the reference velocity: no pinned ship ({}) reaches them, so L + B is singular; pin one of the spanning-tree roots ({roots}) or set pinning to 0 for all ships",
+                    ships_list(&names, &lost),
                     name_list(&names, &pinned),
                 ),
             ));

@@ -189,11 +189,13 @@ pub fn spanning_trees(adjacency: &Mat<f64>) -> SpanningTrees {
     }
 }
 
-/// Joins ship names for a message: `asv2, asv5`.
+/// Joins ship names for a message: `asv2, asv5` (at most 20 names, then `, ... (N ships)`).
 pub fn name_list(names: &[String], ships: &[usize]) -> String {
-    ships
-        .iter()
-        .map(|&i| names[i].as_str())
-        .collect::<Vec<_>>()
-        .join(", ")
+    let shown: Vec<&str> = ships.iter().take(20).map(|&i| names[i].as_str()).collect();
+    let more = if ships.len() > 20 {
+        format!(", ... ({} ships)", ships.len())
+    } else {
+        String::new()
+    };
+    format!("{}{more}", shown.join(", "))
 }

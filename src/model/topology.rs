@@ -300,9 +300,9 @@ struct RawFormation {
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 struct RawSpacing {
-    #[serde(deserialize_with = "spacing_x_rows")]
+    #[serde(default, deserialize_with = "spacing_x_rows")]
     x: Option<Vec<Vec<f64>>>,
-    #[serde(deserialize_with = "spacing_y_rows")]
+    #[serde(default, deserialize_with = "spacing_y_rows")]
     y: Option<Vec<Vec<f64>>>,
 }
 
@@ -310,9 +310,9 @@ struct RawSpacing {
 #[serde(deny_unknown_fields)]
 #[allow(non_snake_case)]
 struct RawSystem {
-    #[serde(deserialize_with = "e_rows")]
+    #[serde(default, deserialize_with = "e_rows")]
     E: Option<Vec<Vec<f64>>>,
-    #[serde(deserialize_with = "f_rows")]
+    #[serde(default, deserialize_with = "f_rows")]
     F: Option<Vec<Vec<f64>>>,
 }
 
@@ -634,6 +634,9 @@ fn graph_matrix(
         for i in 0..n {
             for j in 0..n {
                 let x = a[i][j];
+                if x.is_finite() && x >= 0.0 && (i != j || x == 0.0) {
+                    continue;
+                }
                 let field = format!("graph.adjacency[{i}][{j}]");
                 if !x.is_finite() || x < 0.0 {
                     return Err(ModelError::invalid(
@@ -719,8 +722,9 @@ fn laplacian_to_adjacency(path: &str, l: &[Vec<f64>], n: usize) -> Result<Mat<f6
             path,
             "graph.laplacian",
             format!(
-                "rows {} are not those of a Laplacian L = D - A: {}. The Laplacian derived from the off-diagonals is {}; use it, or give the graph as `adjacency` instead",
-                rows.join(", "),
+                "{} {} not those of a Laplacian L = D - A: {}. The Laplacian derived from the off-diagonals is {}; use it, or give the graph as `adjacency` instead",
+                if rows.len() == 1 { "row" } else { "rows" },
+                if rows.len() == 1 { format!("{} is", rows[0]) } else { format!("{} are", rows.join(", ")) },
                 problems.join("; "),
                 format_rows(&derived)
             ),

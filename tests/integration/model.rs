@@ -1,1 +1,687 @@
-//! Integration tests for `model`.
+//! Integration tests for `model`: every shipped topology loads (or is rejected exactly as its
+//! description says), every graph form round-trips to the same fleet, and every class of bad
+//! input ends with exit code 2 and a message naming the field, through the real binary.
+
+use std::path::Path;
+
+use crate::common::{run, tempdir, topology, write};
+use delaycert::model::topology::{load, load_with, LoadOptions};
+use delaycert::model::{Fleet, Plant};
+
+/// Files in `topologies/` that must be refused, with fragments the error must contain.
+/// Their descriptions say "REJECTED by design" and why.
+const REJECTED: &[(&str, &[&str])] = &[
+    (
+        "tao2025-fig2-printed-laplacian.json",
+        &[
+            "graph.laplacian",
+            "rows 2, 5",
+            "row 2 sums to -1",
+            "column 6",
+            "derived from the off-diagonals",
+        ],
+    ),
+    (
+        "tao2025-case1-square-printed.json",
+        &[
+            "formation.spacing.x",
+            "28.6",
+            "65.6",
+            "--allow-inconsistent-spacing",
+        ],
+    ),
+];
+
+fn fleet_of(path: &Path) -> Fleet {
+    match load(path.to_str().unwrap())
+        .unwrap_or_else(|e| panic!("{e}"))
+        .plant
+    {
+        Plant::Fleet(f) => f,
+        Plant::General(_) => panic!("expected a fleet"),
+    }
+}
+
+#[test]
+fn every_shipped_topology_loads_or_is_rejected_as_its_description_says() {
+    let dir = crate::common::root().join("topologies");
+    let mut names: Vec<String> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|n| n.ends_with(".json"))
+        .collect();
+    names.sort();
+    assert!(
+        names.len() >= 12,
+        "expected the paper's cases and the standard graphs, found {names:?}"
+    );
+    for name in &names {
+        let text = std::fs::read_to_string(dir.join(name)).unwrap();
+        let v: serde_json::Value = serde_json::from_str(&text).unwrap();
+        let description = v["description"]
+            .as_str()
+            .unwrap_or_else(|| panic!("{name}: no description"));
+        let r = run(["inspect", &format!("topologies/{name}")]);
+        match REJECTED.iter().find(|(n, _)| n == name) {
+            Some((_, fragments)) => {
+                assert!(
+                    description.contains("REJECTED"),
+                    "{name}: description must say it is rejected"
+                );
+                assert_eq!(r.code, 2, "{name} must be rejected: {}", r.stdout);
+                for f in *fragments {
+                    assert!(
+                        r.stderr.contains(f),
+                        "{name}: error lacks `{f}`: {}",
+                        r.stderr
+                    );
+                }
+                assert!(!r.stderr.contains("panicked"), "{}", r.stderr);
+            }
+            None => {
+                assert!(
+                    !description.contains("REJECTED"),
+                    "{name} says REJECTED but is not in the list"
+                );
+                assert_eq!(r.code, 0, "{name} must load: {}", r.stderr);
+            }
+        }
+    }
+}
+
+const FIG2: [[f64; 6]; 6] = [
+    [0., 1., 0., 0., 0., 0.],
+    [1., 0., 0., 0., 0., 0.],
+    [1., 0., 0., 0., 0., 0.],
+    [0., 1., 1., 0., 0., 0.],
+    [0., 0., 1., 0., 0., 1.],
+    [0., 0., 0., 1., 1., 0.],
+];
+
+#[test]
+fn every_graph_form_gives_the_same_fleet() {
+    let dir = tempdir("graph-forms");
+    let ctl = r#""controller": {"eta1": 0.73, "eta2": 1.02, "pinning": [0.8, 0.8, 0, 0.5, 0, 0]}"#;
+    let ships = r#""ships": ["a", "b", "c", "d", "e", "f"]"#;
+    let adjacency = serde_json::to_string(&FIG2).unwrap();
+    let lap: Vec<Vec<f64>> = (0..6)
+        .map(|i| {
+            (0..6)
+                .map(|j| {
+                    if i == j {
+                        FIG2[i].iter().sum()
+                    } else {
+                        -FIG2[i][j]
+                    }
+                })
+                .collect()
+        })
+        .collect();
+    let laplacian = serde_json::to_string(&lap).unwrap();
+    let letters = ["a", "b", "c", "d", "e", "f"];
+    let mut by_name = Vec::new();
+    let mut by_number = Vec::new();
+    for i in 0..6 {
+        for j in 0..6 {
+            if FIG2[i][j] > 0.0 {
+                by_name.push(format!(
+                    r#"{{"from": "{}", "to": "{}", "weight": 1}}"#,
+                    letters[j], letters[i]
+                ));
+                by_number.push(format!(r#"{{"from": {}, "to": {}}}"#, j + 1, i + 1));
+            }
+        }
+    }
+    let files = [
+        write(
+            &dir,
+            "adj.json",
+            &format!(r#"{{{ships}, "graph": {{"adjacency": {adjacency}}}, {ctl}}}"#),
+        ),
+        write(
+            &dir,
+            "lap.json",
+            &format!(r#"{{{ships}, "graph": {{"laplacian": {laplacian}}}, {ctl}}}"#),
+        ),
+        write(
+            &dir,
+            "names.json",
+            &format!(
+                r#"{{{ships}, "graph": {{"edges": [{}]}}, {ctl}}}"#,
+                by_name.join(", ")
+            ),
+        ),
+        write(
+            &dir,
+            "numbers.json",
+            &format!(
+                r#"{{{ships}, "graph": {{"edges": [{}]}}, {ctl}}}"#,
+                by_number.join(", ")
+            ),
+        ),
+    ];
+    let reference = fleet_of(&files[0]);
+    for i in 0..6 {
+        for j in 0..6 {
+            assert_eq!(reference.adjacency[(i, j)], FIG2[i][j]);
+            assert_eq!(reference.laplacian[(i, j)], lap[i][j]);
+        }
+    }
+    assert_eq!(reference.pinning, vec![0.8, 0.8, 0.0, 0.5, 0.0, 0.0]);
+    for f in &files[1..] {
+        let other = fleet_of(f);
+        assert_eq!(other.names, reference.names, "{}", f.display());
+        for i in 0..6 {
+            for j in 0..6 {
+                assert_eq!(
+                    other.adjacency[(i, j)],
+                    reference.adjacency[(i, j)],
+                    "{} entry ({i}, {j})",
+                    f.display()
+                );
+            }
+        }
+        assert_eq!(other.pinning, reference.pinning);
+        // And the binary reports the same system for each form.
+        let a = run(["inspect", files[0].to_str().unwrap(), "--format", "json"]);
+        let b = run(["inspect", f.to_str().unwrap(), "--format", "json"]);
+        let (a, b): (serde_json::Value, serde_json::Value) = (
+            serde_json::from_str(&a.stdout).unwrap(),
+            serde_json::from_str(&b.stdout).unwrap(),
+        );
+        assert_eq!(a["system"], b["system"], "{}", f.display());
+        assert_eq!(a["graph"]["ships"], b["graph"]["ships"], "{}", f.display());
+    }
+}
+
+#[test]
+fn default_names_and_optional_sections() {
+    let dir = tempdir("defaults");
+    let f = write(
+        &dir,
+        "min.json",
+        r#"{"graph": {"adjacency": [[0, 1], [1, 0]]}, "controller": {"eta1": 1, "eta2": 2, "pinning": 0}}"#,
+    );
+    let t = load(f.to_str().unwrap()).unwrap();
+    assert_eq!(t.name, "min");
+    assert_eq!(t.required_delay, None);
+    let Plant::Fleet(fleet) = t.plant else {
+        panic!()
+    };
+    assert_eq!(fleet.names, vec!["ship1", "ship2"]);
+    assert!(fleet.offsets.is_none());
+    assert!(!fleet.is_pinned());
+}
+
+#[test]
+fn consistent_spacing_gives_centred_least_squares_offsets() {
+    let dir = tempdir("spacing-ok");
+    // Positions x = (5, -3, 1), y = (0, 2, -2) -> centred x = (4, -4, 0).
+    let f = write(
+        &dir,
+        "s.json",
+        r#"{"graph": {"adjacency": [[0,1,1],[1,0,1],[1,1,0]]}, "controller": {"eta1": 1, "eta2": 1, "pinning": 1},
+            "formation": {"spacing": {"x": [[0,8,4],[-8,0,-4],[-4,4,0]], "y": [[0,-2,2],[2,0,4],[-2,-4,0]]}}}"#,
+    );
+    let Plant::Fleet(fleet) = load(f.to_str().unwrap()).unwrap().plant else {
+        panic!()
+    };
+    let off = fleet.offsets.unwrap();
+    let want = [[4.0, 0.0], [-4.0, 2.0], [0.0, -2.0]];
+    for (o, w) in off.iter().zip(want) {
+        assert!(
+            (o[0] - w[0]).abs() < 1e-12 && (o[1] - w[1]).abs() < 1e-12,
+            "{off:?}"
+        );
+    }
+}
+
+#[test]
+fn inconsistent_spacing_is_refused_unless_allowed() {
+    let path = topology("tao2025-case1-square-printed.json");
+    let p = path.to_str().unwrap();
+    assert!(load(p).is_err());
+    let t = load_with(
+        p,
+        &LoadOptions {
+            allow_inconsistent_spacing: true,
+        },
+    )
+    .unwrap();
+    let Plant::Fleet(fleet) = t.plant else {
+        panic!()
+    };
+    // Least-squares positions of the printed K^x (by hand: (37.5, -37.5, -28.125, 28.125))
+    // and of K^y (29.5, 29.5, -29.5, -29.5), math.md section 9.
+    let off = fleet.offsets.unwrap();
+    let want = [
+        [37.5, 29.5],
+        [-37.5, 29.5],
+        [-28.125, -29.5],
+        [28.125, -29.5],
+    ];
+    for (o, w) in off.iter().zip(want) {
+        assert!(
+            (o[0] - w[0]).abs() < 1e-12 && (o[1] - w[1]).abs() < 1e-12,
+            "{off:?}"
+        );
+    }
+    let r = run(["inspect", p, "--allow-inconsistent-spacing"]);
+    assert_eq!(r.code, 0, "{}", r.stderr);
+    assert!(
+        r.stdout.contains("INCONSISTENT")
+            && r.stdout.contains("RMS 28.641 m")
+            && r.stdout.contains("worst 65.625 m"),
+        "{}",
+        r.stdout
+    );
+    assert!(r.stderr.contains("warning"), "{}", r.stderr);
+}
+
+/// A bad input: file contents, then fragments the error message must contain.
+struct Bad {
+    name: &'static str,
+    contents: String,
+    expect: &'static [&'static str],
+}
+
+fn fleet_json(graph: &str, controller: &str, extra: &str) -> String {
+    format!(r#"{{"graph": {graph}, "controller": {controller}{extra}}}"#)
+}
+
+const CTL: &str = r#"{"eta1": 0.73, "eta2": 1.02, "pinning": 0.8}"#;
+const RING3: &str = r#"{"adjacency": [[0,1,1],[1,0,1],[1,1,0]]}"#;
+
+fn bad_inputs() -> Vec<Bad> {
+    let b = |name, contents: String, expect| Bad {
+        name,
+        contents,
+        expect,
+    };
+    vec![
+        b(
+            "malformed",
+            "{\n  \"graph\": {\"adjacency\": [[0, 1], [1, 0]]}\n  \"controller\": {}\n}".into(),
+            &["line 3, column 3", "not valid JSON", "expected `,`"],
+        ),
+        b(
+            "unknown-in-graph",
+            "{\n  \"graph\": {\"adjacency\": [[0, 1], [1, 0]],\n  \"controller\": {}}\n}".into(),
+            &["line 3", "unknown field `controller`", "`adjacency`"],
+        ),
+        b("empty", String::new(), &["line 1", "not valid JSON"]),
+        b(
+            "top-level-unknown",
+            fleet_json(RING3, CTL, r#", "colour": "red""#),
+            &["unknown field `colour`"],
+        ),
+        b(
+            "controller-unknown",
+            fleet_json(
+                RING3,
+                r#"{"eta1": 1, "eta2": 1, "pinning": 0.8, "eta3": 2}"#,
+                "",
+            ),
+            &["controller.eta3", "unknown field"],
+        ),
+        b(
+            "graph-unknown",
+            fleet_json(r#"{"adjacency": [[0,1],[1,0]], "weights": 1}"#, CTL, ""),
+            &["unknown field `weights`"],
+        ),
+        b(
+            "missing-graph",
+            format!(r#"{{"controller": {CTL}}}"#),
+            &["graph", "missing"],
+        ),
+        b(
+            "missing-controller",
+            format!(r#"{{"graph": {RING3}}}"#),
+            &["controller", "missing"],
+        ),
+        b(
+            "missing-eta2",
+            fleet_json(RING3, r#"{"eta1": 1, "pinning": 0}"#, ""),
+            &["controller.eta2", "missing"],
+        ),
+        b(
+            "two-graph-forms",
+            fleet_json(
+                r#"{"adjacency": [[0,1],[1,0]], "laplacian": [[1,-1],[-1,1]]}"#,
+                CTL,
+                "",
+            ),
+            &["graph", "exactly one"],
+        ),
+        b(
+            "eta-string",
+            fleet_json(RING3, r#"{"eta1": "fast", "eta2": 1, "pinning": 0}"#, ""),
+            &["controller.eta1", "finite number"],
+        ),
+        b(
+            "non-square",
+            fleet_json(r#"{"adjacency": [[0,1,0],[1,0,0]]}"#, CTL, ""),
+            &["graph.adjacency[0]", "square"],
+        ),
+        b(
+            "ragged",
+            fleet_json(r#"{"adjacency": [[0,1,1],[1,0],[1,1,0]]}"#, CTL, ""),
+            &["graph.adjacency[1]", "row 2 has 2 entries"],
+        ),
+        b(
+            "not-numbers",
+            fleet_json(r#"{"adjacency": [[0,"x"],[1,0]]}"#, CTL, ""),
+            &["graph.adjacency", "matrix of numbers", "line 1"],
+        ),
+        b(
+            "infinite",
+            fleet_json(r#"{"adjacency": [[0,1e999],[1,0]]}"#, CTL, ""),
+            &["graph.adjacency", "out of range"],
+        ),
+        b(
+            "negative-weight",
+            fleet_json(r#"{"adjacency": [[0,1,1],[1,0,-2],[1,1,0]]}"#, CTL, ""),
+            &["graph.adjacency[1][2]", "row 2, column 3", ">= 0"],
+        ),
+        b(
+            "diagonal",
+            fleet_json(r#"{"adjacency": [[0,1,1],[1,3,1],[1,1,0]]}"#, CTL, ""),
+            &["graph.adjacency[1][1]", "diagonal", "set it to 0"],
+        ),
+        b(
+            "laplacian-rows",
+            fleet_json(r#"{"laplacian": [[1,-1,0],[-1,2,0],[0,-1,1]]}"#, CTL, ""),
+            &["graph.laplacian", "row 2 is not", "sums to 1", "[-1, 1, 0]"],
+        ),
+        b(
+            "laplacian-positive",
+            fleet_json(r#"{"laplacian": [[0,1,-1],[-1,1,0],[0,-1,1]]}"#, CTL, ""),
+            &[
+                "graph.laplacian",
+                "row 1 is not",
+                "positive off-diagonal 1 at column 2",
+            ],
+        ),
+        b(
+            "eta1-zero",
+            fleet_json(RING3, r#"{"eta1": 0, "eta2": 1, "pinning": 0}"#, ""),
+            &["controller.eta1", "> 0"],
+        ),
+        b(
+            "eta2-negative",
+            fleet_json(RING3, r#"{"eta1": 1, "eta2": -1, "pinning": 0}"#, ""),
+            &["controller.eta2", "> 0"],
+        ),
+        b(
+            "pinning-negative",
+            fleet_json(
+                RING3,
+                r#"{"eta1": 1, "eta2": 1, "pinning": [0, -1, 0]}"#,
+                "",
+            ),
+            &["controller.pinning[1]", ">= 0"],
+        ),
+        b(
+            "pinning-length",
+            fleet_json(RING3, r#"{"eta1": 1, "eta2": 1, "pinning": [1, 1]}"#, ""),
+            &["controller.pinning", "2 gains", "3 ships"],
+        ),
+        b(
+            "ships-length",
+            fleet_json(RING3, CTL, r#", "ships": ["a", "b"]"#),
+            &["ships", "names 2 ships", "has 3"],
+        ),
+        b(
+            "ships-duplicate",
+            fleet_json(RING3, CTL, r#", "ships": ["a", "b", "a"]"#),
+            &["ships[2]", "unique"],
+        ),
+        b(
+            "offsets-length",
+            fleet_json(RING3, CTL, r#", "formation": {"offsets": [[0,0],[1,1]]}"#),
+            &["formation.offsets", "2 points", "3 ships"],
+        ),
+        b(
+            "initial-length",
+            fleet_json(
+                RING3,
+                CTL,
+                r#", "scenario": {"initial": [{"position": [0,0]}]}"#,
+            ),
+            &["scenario.initial", "3 ships"],
+        ),
+        b(
+            "no-spanning-tree",
+            fleet_json(
+                r#"{"adjacency": [[0,1,0,0],[1,0,0,0],[0,0,0,1],[0,0,1,0]]}"#,
+                CTL,
+                r#", "ships": ["n1", "n2", "s1", "s2"]"#,
+            ),
+            &[
+                "graph.adjacency",
+                "no directed spanning tree",
+                "{n1, n2}, {s1, s2}",
+                "ships s1, s2 are not reached from n1",
+            ],
+        ),
+        b(
+            "pinning-unreachable",
+            fleet_json(
+                r#"{"adjacency": [[0,0,0],[1,0,0],[0,1,0]]}"#,
+                r#"{"eta1": 1, "eta2": 1, "pinning": [0, 0, 0.8]}"#,
+                r#", "ships": ["lead", "mid", "tail"]"#,
+            ),
+            &[
+                "controller.pinning",
+                "ships lead, mid cannot receive the reference velocity",
+                "pin one of the spanning-tree roots (lead)",
+            ],
+        ),
+        b(
+            "edges-unknown-ship",
+            fleet_json(
+                r#"{"edges": [{"from": "a", "to": "b"}, {"from": "b", "to": "zed"}]}"#,
+                CTL,
+                r#", "ships": ["a", "b"]"#,
+            ),
+            &["graph.edges[1].to", "unknown ship `zed`", "a, b"],
+        ),
+        b(
+            "edges-no-ships",
+            fleet_json(r#"{"edges": [{"from": "a", "to": "b"}]}"#, CTL, ""),
+            &["graph.edges[0].from", "no `ships` list"],
+        ),
+        b(
+            "edges-huge-index",
+            fleet_json(r#"{"edges": [{"from": 1, "to": 1000000000}]}"#, CTL, ""),
+            &["graph.edges[0].to", "1000000000", "between 1 and 5000"],
+        ),
+        b(
+            "edges-self-loop",
+            fleet_json(
+                r#"{"edges": [{"from": 1, "to": 1}, {"from": 1, "to": 2}]}"#,
+                CTL,
+                "",
+            ),
+            &["graph.edges[0]", "itself"],
+        ),
+        b(
+            "edges-duplicate",
+            fleet_json(
+                r#"{"edges": [{"from": 1, "to": 2}, {"from": 2, "to": 1}, {"from": 1, "to": 2}]}"#,
+                CTL,
+                "",
+            ),
+            &["graph.edges[2]", "repeats"],
+        ),
+        b(
+            "edges-weight",
+            fleet_json(
+                r#"{"edges": [{"from": 1, "to": 2, "weight": 0}, {"from": 2, "to": 1}]}"#,
+                CTL,
+                "",
+            ),
+            &["graph.edges[0].weight", "> 0"],
+        ),
+        b(
+            "spacing-inconsistent",
+            fleet_json(
+                RING3,
+                CTL,
+                r#", "formation": {"spacing": {"x": [[0,1,0],[1,0,0],[0,0,0]], "y": [[0,0,0],[0,0,0],[0,0,0]]}}"#,
+            ),
+            &[
+                "formation.spacing.x",
+                "least-squares best positions",
+                "RMS residual",
+                "--allow-inconsistent-spacing",
+            ],
+        ),
+        b(
+            "spacing-diagonal",
+            fleet_json(
+                RING3,
+                CTL,
+                r#", "formation": {"spacing": {"x": [[1,0,0],[0,0,0],[0,0,0]], "y": [[0,0,0],[0,0,0],[0,0,0]]}}"#,
+            ),
+            &["formation.spacing.x[0][0]", "0"],
+        ),
+        b(
+            "system-sizes",
+            r#"{"system": {"E": [[-1, 0], [0, -1]], "F": [[0]]}}"#.into(),
+            &["system.F", "1 x 1", "2 x 2", "same size"],
+        ),
+        b(
+            "system-and-graph",
+            format!(r#"{{"system": {{"E": [[-1]], "F": [[0]]}}, "graph": {RING3}}}"#),
+            &["graph", "not both"],
+        ),
+        b(
+            "system-missing-f",
+            r#"{"system": {"E": [[-1]]}}"#.into(),
+            &["system.F", "missing"],
+        ),
+        b(
+            "delay-negative",
+            fleet_json(RING3, CTL, r#", "delay": {"required": -1}"#),
+            &["delay.required", ">= 0"],
+        ),
+        b(
+            "single-ship",
+            fleet_json(r#"{"adjacency": [[0]]}"#, CTL, ""),
+            &["graph.adjacency", "at least 2 ships"],
+        ),
+    ]
+}
+
+#[test]
+fn every_bad_input_exits_2_naming_the_problem() {
+    let dir = tempdir("bad-inputs");
+    for bad in bad_inputs() {
+        let f = write(&dir, &format!("{}.json", bad.name), &bad.contents);
+        let r = run(["inspect", f.to_str().unwrap()]);
+        if std::env::var_os("DELAYCERT_SHOW_ERRORS").is_some() {
+            eprintln!("{:>22}: {}", bad.name, r.stderr.trim_end());
+        }
+        assert_eq!(
+            r.code, 2,
+            "{}: expected exit 2, got {}\nstdout: {}\nstderr: {}",
+            bad.name, r.code, r.stdout, r.stderr
+        );
+        assert!(
+            r.stderr.starts_with("error: "),
+            "{}: {}",
+            bad.name,
+            r.stderr
+        );
+        assert!(
+            r.stderr.contains(f.to_str().unwrap()),
+            "{}: message must name the file: {}",
+            bad.name,
+            r.stderr
+        );
+        for frag in bad.expect {
+            assert!(
+                r.stderr.contains(frag),
+                "{}: message lacks `{frag}`: {}",
+                bad.name,
+                r.stderr
+            );
+        }
+        assert!(
+            !r.stderr.contains("panicked") && !r.stderr.contains("Invalid {"),
+            "{}: {}",
+            bad.name,
+            r.stderr
+        );
+        assert!(
+            r.stdout.is_empty(),
+            "{}: nothing on stdout on error: {}",
+            bad.name,
+            r.stdout
+        );
+    }
+}
+
+#[test]
+fn missing_file_exits_2() {
+    let r = run(["inspect", "topologies/no-such-file.json"]);
+    assert_eq!(r.code, 2);
+    assert!(
+        r.stderr.contains("no-such-file.json") && r.stderr.contains("cannot read"),
+        "{}",
+        r.stderr
+    );
+}
+
+#[test]
+fn absurd_dense_size_is_refused_before_allocating() {
+    // 6,000 rows of one entry each: over the 5,000-ship cap, refused by row count.
+    let dir = tempdir("absurd");
+    let rows = vec!["[0]"; 6000].join(",");
+    let f = write(
+        &dir,
+        "big.json",
+        &fleet_json(&format!(r#"{{"adjacency": [{rows}]}}"#), CTL, ""),
+    );
+    let r = run(["inspect", f.to_str().unwrap()]);
+    assert_eq!(r.code, 2);
+    assert!(
+        r.stderr.contains("graph.adjacency")
+            && r.stderr.contains("6000 rows")
+            && r.stderr.contains("5000"),
+        "{}",
+        r.stderr
+    );
+}
+
+#[test]
+fn gain_overrides_are_revalidated_and_name_the_flag() {
+    let Plant::Fleet(chain) = load(topology("chain-5.json").to_str().unwrap())
+        .unwrap()
+        .plant
+    else {
+        panic!()
+    };
+    let ok = chain.with_gains(Some(2.0), None, Some(vec![0.5])).unwrap();
+    assert_eq!((ok.eta1, ok.eta2), (2.0, chain.eta2));
+    assert_eq!(ok.pinning, vec![0.5; 5]);
+    let e = chain
+        .with_gains(None, None, Some(vec![0.0, 0.0, 0.0, 0.0, 1.0]))
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("--pinning") && e.contains("lead, second, third, fourth"),
+        "{e}"
+    );
+    let e = chain
+        .with_gains(None, None, Some(vec![1.0, 1.0]))
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("--pinning") && e.contains("2 gains"), "{e}");
+    let e = chain
+        .with_gains(Some(-1.0), None, None)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("--eta1"), "{e}");
+}
