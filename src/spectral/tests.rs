@@ -1,0 +1,391 @@
+//! Tests of the exact delay margin against independent truth: closed forms (math.md sections
+//! 5 and 7), the classic 2x2 example (Gu, Kharitonov & Chen 2003, p. 192), modal versus general
+//! method on the paper's graph, repeated and defective modes, and the rightmost roots.
+
+use std::f64::consts::PI;
+
+use faer::Mat;
+use num_complex::Complex64 as C64;
+
+use super::*;
+use crate::model::closed_loop::closed_loop;
+use crate::model::{DelaySystem, Fleet, Formulation};
+
+fn sys(e: &[&[f64]], f: &[&[f64]]) -> DelaySystem {
+    let n = e.len();
+    DelaySystem {
+        e: Mat::from_fn(n, n, |i, j| e[i][j]),
+        f: Mat::from_fn(n, n, |i, j| f[i][j]),
+        formulation: Formulation::General,
+    }
+}
+
+fn finite(a: &MarginAnalysis) -> f64 {
+    match a.delay_margin {
+        DelayMargin::Finite(t) => t,
+        other => panic!("expected a finite margin, got {other:?}"),
+    }
+}
+
+fn rel(a: f64, b: f64) -> f64 {
+    (a - b).abs() / b.abs()
+}
+
+#[test]
+fn pure_delay_scalar_matches_pi_over_2a() {
+    for a in [0.25, 1.0, 3.7] {
+        let an = delay_margin(&sys(&[&[0.0]], &[&[-a]]), &MarginSettings::default()).unwrap();
+        let exact = PI / (2.0 * a);
+        assert!(rel(finite(&an), exact) < 1e-9, "{} vs {exact}", finite(&an));
+        assert!(rel(an.crossing_frequency.unwrap(), a) < 1e-9);
+        assert!(an.abscissa_below.unwrap() < 0.0 && an.abscissa_above.unwrap() > 0.0);
+    }
+}
+
+#[test]
+fn scalar_with_undelayed_term_matches_arccos_formula() {
+    for (a, b) in [(0.5, -1.0), (-0.9, -1.0), (0.0, -2.0), (1.2, -3.0)] {
+        let an = delay_margin(&sys(&[&[a]], &[&[b]]), &MarginSettings::default()).unwrap();
+        let exact = (-a / b).acos() / (b * b - a * a).sqrt();
+        assert!(
+            rel(finite(&an), exact) < 1e-9,
+            "a={a} b={b}: {} vs {exact}",
+            finite(&an)
+        );
+    }
+    // |b| < -a: stable for every delay.
+    let an = delay_margin(&sys(&[&[-2.0]], &[&[1.0]]), &MarginSettings::default()).unwrap();
+    assert_eq!(an.delay_margin, DelayMargin::Infinite);
+    assert!(an.crossings.is_empty());
+    assert_eq!(an.stability_intervals, vec![(0.0, 20.0)]);
+}
+
+#[test]
+fn second_order_mode_as_a_matrix_system_matches_arctan_formula() {
+    for (c, k) in [(1.02 * 0.8, 0.73 * 1.0), (0.3, 2.0), (2.5, 0.4)] {
+        let an = delay_margin(
+            &sys(&[&[0.0, 1.0], &[0.0, -c]], &[&[0.0, 0.0], &[-k, 0.0]]),
+            &MarginSettings::default(),
+        )
+        .unwrap();
+        let om = (((c as f64).powi(4) + 4.0 * k * k).sqrt() - c * c).sqrt() / 2f64.sqrt();
+        let exact = (c / om).atan() / om;
+        assert!(rel(finite(&an), exact) < 1e-9, "{} vs {exact}", finite(&an));
+        assert!(rel(an.crossing_frequency.unwrap(), om) < 1e-9);
+    }
+}
+
+#[test]
+fn classic_two_by_two_margin() {
+    let an = delay_margin(
+        &sys(
+            &[&[-2.0, 0.0], &[0.0, -0.9]],
+            &[&[-1.0, 0.0], &[-1.0, -1.0]],
+        ),
+        &MarginSettings::default(),
+    )
+    .unwrap();
+    let exact = (-0.9f64).acos() / 0.19f64.sqrt();
+    assert!((finite(&an) - 6.1725813712).abs() < 1e-9, "{}", finite(&an));
+    assert!(
+        rel(finite(&an), exact) < 1e-12,
+        "{} vs {exact}",
+        finite(&an)
+    );
+}
+
+#[test]
+fn stability_switch_example_has_one_stability_interval() {
+    let st = MarginSettings {
+        max_delay: 5.0,
+        ..Default::default()
+    };
+    let an = delay_margin(
+        &sys(&[&[0.0, 1.0], &[-2.0, 0.1]], &[&[0.0, 0.0], &[1.0, 0.0]]),
+        &st,
+    )
+    .unwrap();
+    assert!(!an.delay_free_stable);
+    assert_eq!(an.delay_margin, DelayMargin::Unstable);
+    assert_eq!(
+        an.stability_intervals.len(),
+        1,
+        "{:?}",
+        an.stability_intervals
+    );
+    let (a, b) = an.stability_intervals[0];
+    assert!(
+        (a - 0.1001683).abs() < 5e-8 && (b - 1.7178582).abs() < 5e-8,
+        "({a}, {b})"
+    );
+    assert_eq!(an.crossings[0].direction, Direction::Stabilising);
+    assert!((an.crossings[0].frequency - 1.0025158).abs() < 5e-8);
+    assert_eq!(an.crossings[1].direction, Direction::Destabilising);
+    assert!((an.crossings[1].frequency - 1.7277043).abs() < 5e-8);
+    // Independent check by the rightmost roots inside and outside the interval.
+    let s = sys(&[&[0.0, 1.0], &[-2.0, 0.1]], &[&[0.0, 0.0], &[1.0, 0.0]]);
+    assert!(rightmost_roots(&s, 0.05, 1).unwrap()[0].re > 0.0);
+    assert!(rightmost_roots(&s, 1.0, 1).unwrap()[0].re < 0.0);
+    assert!(rightmost_roots(&s, 1.8, 1).unwrap()[0].re > 0.0);
+}
+
+/// Reduced first-order consensus `x' = -L x(t - tau)` on the disagreement space:
+/// `F = -S L[:, 2..n]` with `S = [-1, I]`.
+fn consensus(l: &Mat<f64>) -> DelaySystem {
+    let n = l.nrows();
+    let lr = Mat::from_fn(n - 1, n - 1, |i, j| l[(i + 1, j + 1)] - l[(0, j + 1)]);
+    DelaySystem {
+        e: Mat::zeros(n - 1, n - 1),
+        f: -lr,
+        formulation: Formulation::General,
+    }
+}
+
+fn laplacian(a: &[&[f64]]) -> Mat<f64> {
+    let n = a.len();
+    Mat::from_fn(n, n, |i, j| {
+        if i == j {
+            a[i].iter().sum::<f64>()
+        } else {
+            -a[i][j]
+        }
+    })
+}
+
+#[test]
+fn first_order_consensus_undirected_matches_pi_over_2_lambda_max() {
+    let l = laplacian(&[
+        &[0.0, 1.0, 0.0, 2.0],
+        &[1.0, 0.0, 0.5, 0.0],
+        &[0.0, 0.5, 0.0, 1.5],
+        &[2.0, 0.0, 1.5, 0.0],
+    ]);
+    let lmax = laplacian_eigenvalues(&l)
+        .unwrap()
+        .iter()
+        .map(|z| z.re)
+        .fold(0.0, f64::max);
+    let an = delay_margin(&consensus(&l), &MarginSettings::default()).unwrap();
+    assert!(
+        rel(finite(&an), PI / (2.0 * lmax)) < 1e-9,
+        "{} vs {}",
+        finite(&an),
+        PI / (2.0 * lmax)
+    );
+}
+
+#[test]
+fn first_order_consensus_directed_cycle_matches_argument_formula() {
+    let n = 5;
+    let l = Mat::from_fn(n, n, |i, j| {
+        if i == j {
+            1.0
+        } else if j == (i + 1) % n {
+            -1.0
+        } else {
+            0.0
+        }
+    });
+    // Eigenvalues 1 - e^{2 pi j k / n}, k = 1..n-1.
+    let exact = (1..n)
+        .map(|k| {
+            let mu = C64::new(1.0, 0.0) - C64::from_polar(1.0, 2.0 * PI * k as f64 / n as f64);
+            (PI / 2.0 - mu.arg().abs()) / mu.norm()
+        })
+        .fold(f64::INFINITY, f64::min);
+    let an = delay_margin(&consensus(&l), &MarginSettings::default()).unwrap();
+    assert!(rel(finite(&an), exact) < 1e-9, "{} vs {exact}", finite(&an));
+}
+
+#[test]
+fn identical_subsystems_give_the_same_margin_with_multiplicity_two() {
+    // Two identical copies of x' = -x(t - tau) + a defective coupling: char. eq. (s + e^{-s tau})^2.
+    let defective = delay_margin(
+        &sys(&[&[0.0, 1.0], &[0.0, 0.0]], &[&[-1.0, 0.0], &[0.0, -1.0]]),
+        &MarginSettings::default(),
+    )
+    .unwrap();
+    assert!(
+        rel(finite(&defective), PI / 2.0) < 1e-9,
+        "{}",
+        finite(&defective)
+    );
+    assert_eq!(defective.crossings[0].multiplicity, 2);
+    // Semisimple: block-diagonal copies of the classic 2x2 system.
+    let e = [[-2.0, 0.0], [0.0, -0.9]];
+    let f = [[-1.0, 0.0], [-1.0, -1.0]];
+    let big = |m: [[f64; 2]; 2]| {
+        Mat::from_fn(
+            4,
+            4,
+            |i, j| if i / 2 == j / 2 { m[i % 2][j % 2] } else { 0.0 },
+        )
+    };
+    let an = delay_margin(
+        &DelaySystem {
+            e: big(e),
+            f: big(f),
+            formulation: Formulation::General,
+        },
+        &MarginSettings::default(),
+    )
+    .unwrap();
+    assert!(
+        rel(finite(&an), (-0.9f64).acos() / 0.19f64.sqrt()) < 1e-9,
+        "{}",
+        finite(&an)
+    );
+    assert_eq!(an.crossings[0].multiplicity, 2);
+}
+
+fn fig2(pinning: Vec<f64>) -> Fleet {
+    let a = [
+        [0.0, 1.0, 0.0, 0.0, 0.0, 0.0],
+        [1.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+        [1.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+        [0.0, 1.0, 1.0, 0.0, 0.0, 0.0],
+        [0.0, 0.0, 1.0, 0.0, 0.0, 1.0],
+        [0.0, 0.0, 0.0, 1.0, 1.0, 0.0],
+    ];
+    Fleet::from_adjacency(Mat::from_fn(6, 6, |i, j| a[i][j]), 0.73, 1.02, pinning).unwrap()
+}
+
+#[test]
+fn modal_and_general_agree_on_the_paper_fig2_graph() {
+    let fleet = fig2(vec![0.8; 6]);
+    let sys = closed_loop(&fleet, Formulation::Reduced);
+    let st = MarginSettings::default();
+    let modal = fleet_delay_margin(&fleet, &sys, &st).unwrap();
+    let general = delay_margin(&sys, &st).unwrap();
+    assert_eq!(modal.method, "modal");
+    assert_eq!(general.method, "kronecker");
+    let (tm, tg) = (finite(&modal), finite(&general));
+    assert!(rel(tm, tg) < 1e-9, "modal {tm} vs general {tg}");
+    assert!((tm - 2.55).abs() < 0.01, "{tm}");
+    assert_eq!(modal.crossings.len(), general.crossings.len());
+    for (a, b) in modal.crossings.iter().zip(&general.crossings) {
+        assert!(
+            rel(a.delay, b.delay) < 1e-8 && rel(a.frequency, b.frequency) < 1e-8,
+            "{a:?} vs {b:?}"
+        );
+        assert_eq!((a.direction, a.multiplicity), (b.direction, b.multiplicity));
+    }
+    assert_eq!(modal.stability_intervals.len(), 1);
+    assert!(modal.abscissa_below.unwrap() < 0.0 && modal.abscissa_above.unwrap() > 0.0);
+}
+
+#[test]
+fn modal_and_general_agree_on_undirected_ring_with_repeated_eigenvalues() {
+    let n = 6;
+    let a = Mat::from_fn(n, n, |i, j| {
+        if (i + 1) % n == j || (j + 1) % n == i {
+            1.0
+        } else {
+            0.0
+        }
+    });
+    let fleet = Fleet::from_adjacency(a, 0.73, 1.02, vec![0.8; n]).unwrap();
+    let sys = closed_loop(&fleet, Formulation::Reduced);
+    let st = MarginSettings::default();
+    let modal = fleet_delay_margin(&fleet, &sys, &st).unwrap();
+    let general = delay_margin(&sys, &st).unwrap();
+    assert!(
+        rel(finite(&modal), finite(&general)) < 1e-9,
+        "{} vs {}",
+        finite(&modal),
+        finite(&general)
+    );
+    // Ring eigenvalues 2 - 2 cos(2 pi k / 6): 0, 1, 1, 3, 3, 4. Critical mode is mu = 4 (single).
+    let mu: f64 = 4.0;
+    let (c, k) = (1.02 * (mu + 0.8), 0.73 * mu);
+    let om = ((c.powi(4) + 4.0 * k * k).sqrt() - c * c).sqrt() / 2f64.sqrt();
+    let exact = [1.0f64, 3.0, 4.0]
+        .iter()
+        .map(|&mu| {
+            let (c, k) = (1.02 * (mu + 0.8), 0.73 * mu);
+            let om = ((c.powi(4) + 4.0 * k * k).sqrt() - c * c).sqrt() / 2f64.sqrt();
+            (c / om).atan() / om
+        })
+        .fold(f64::INFINITY, f64::min);
+    let _ = om;
+    assert!(
+        rel(finite(&modal), exact) < 1e-9,
+        "{} vs {exact}",
+        finite(&modal)
+    );
+    // A crossing of the doubled mode mu = 3 or mu = 1 shows multiplicity 2 in both methods.
+    assert!(modal.crossings.iter().any(|c| c.multiplicity == 2));
+    assert!(general.crossings.iter().any(|c| c.multiplicity == 2));
+}
+
+#[test]
+fn defective_chain_with_per_ship_pinning_uses_general_method_and_finds_fourfold_crossing() {
+    // Leader-follower chain: L is one Jordan block of eigenvalue 1 on the followers; only the
+    // leader is pinned, so the followers' modes are s^2 + eta2 s + eta1 e^{-s tau}, four times.
+    let n = 5;
+    let a = Mat::from_fn(n, n, |i, j| if i == j + 1 { 1.0 } else { 0.0 });
+    let fleet = Fleet::from_adjacency(a, 0.73, 1.02, vec![0.8, 0.0, 0.0, 0.0, 0.0]).unwrap();
+    let sys = closed_loop(&fleet, Formulation::Reduced);
+    let an = fleet_delay_margin(&fleet, &sys, &MarginSettings::default()).unwrap();
+    assert_eq!(an.method, "kronecker");
+    let (c, k): (f64, f64) = (1.02, 0.73);
+    let om = ((c.powi(4) + 4.0 * k * k).sqrt() - c * c).sqrt() / 2f64.sqrt();
+    let exact = (c / om).atan() / om;
+    assert!(rel(finite(&an), exact) < 1e-9, "{} vs {exact}", finite(&an));
+    assert_eq!(an.crossings[0].multiplicity, 4);
+    // Uniformly pinned, the modal path sees the same four-fold mode exactly.
+    let fleet_u = fleet.with_gains(None, None, Some(vec![0.8])).unwrap();
+    let sys_u = closed_loop(&fleet_u, Formulation::Reduced);
+    let m = fleet_delay_margin(&fleet_u, &sys_u, &MarginSettings::default()).unwrap();
+    let g = delay_margin(&sys_u, &MarginSettings::default()).unwrap();
+    assert!(
+        rel(finite(&m), finite(&g)) < 1e-9,
+        "{} vs {}",
+        finite(&m),
+        finite(&g)
+    );
+    assert_eq!(m.crossings[0].multiplicity, 4);
+    assert_eq!(g.crossings[0].multiplicity, 4);
+}
+
+#[test]
+fn paper_formulation_has_a_root_at_zero_for_every_delay() {
+    let fleet = fig2(vec![0.8; 6]);
+    let sys = closed_loop(&fleet, Formulation::Paper);
+    let an = fleet_delay_margin(&fleet, &sys, &MarginSettings::default()).unwrap();
+    assert!(an.zero_root && !an.delay_free_stable);
+    assert_eq!(an.delay_margin, DelayMargin::Unstable);
+    assert!(an.stability_intervals.is_empty());
+    assert!(an.notes.iter().any(|n| n.contains("s = 0")));
+}
+
+#[test]
+fn rightmost_roots_satisfy_the_characteristic_equation() {
+    let s = sys(
+        &[&[-2.0, 0.0], &[0.0, -0.9]],
+        &[&[-1.0, 0.0], &[-1.0, -1.0]],
+    );
+    for tau in [0.5, 3.0, 6.0] {
+        let r = rightmost_roots(&s, tau, 4).unwrap();
+        assert_eq!(r.len(), 4);
+        for w in r.windows(2) {
+            assert!(w[0].re >= w[1].re);
+        }
+        for z in &r {
+            // (s + 2 + e^{-s tau})(s + 0.9 + e^{-s tau}) = 0
+            let e = (-z * tau).exp();
+            let f = (z + 2.0 + e) * (z + 0.9 + e);
+            assert!(
+                f.norm() < 1e-9 * (1.0 + z.norm_sqr()),
+                "tau {tau}: residual {} at {z}",
+                f.norm()
+            );
+        }
+    }
+    // Principal branch of x' = -x(t - 1): s = W_0(-1) = -0.3181315052 + 1.3372357014 j.
+    let r = rightmost_roots(&sys(&[&[0.0]], &[&[-1.0]]), 1.0, 2).unwrap();
+    assert!(
+        (r[0].re + 0.318_131_505_2).abs() < 1e-9 && (r[0].im.abs() - 1.337_235_701_4).abs() < 1e-9,
+        "{r:?}"
+    );
+}
