@@ -1,0 +1,98 @@
+//! The consensus control law of paper eq. 47, shared by the linear and the ship model:
+//!
+//! ```text
+//! u_i = -eta1 sum_j a_ij [p_i(s_ij) - p_j(s_ij) - d_ij] - eta2 sum_j a_ij [q_i(t) - q_j(t)]
+//!       - eta2 b_i [q_i(t) - v_o(t)]
+//! ```
+//!
+//! with `s_ij` the time stamp of the position data ship i uses from ship j (`t - tau` for a
+//! constant delay; see [`super::profiles`]), `d_ij` the desired `p_i - p_j`, and the
+//! velocities exchanged without delay, as in eq. 47 and math.md section 1. In both models the
+//! position of ship i occupies state components `4 i` and `4 i + 1`.
+
+use super::dde::{History, Loc};
+use super::profiles::LinkProfile;
+use crate::model::scenario::Reference;
+
+/// One directed link: ship `to` receives the position of ship `from`.
+#[derive(Clone, Debug)]
+pub struct Link {
+    /// Receiving ship (row of the adjacency matrix).
+    pub to: usize,
+    /// Sending ship (column).
+    pub from: usize,
+    /// Weight `a_ij > 0`.
+    pub weight: f64,
+    /// Desired `p_to - p_from`, metres.
+    pub spacing: [f64; 2],
+    /// Delay behaviour of this link.
+    pub profile: LinkProfile,
+}
+
+/// Eq. 47 for a whole fleet.
+#[derive(Clone, Debug)]
+pub struct Coupling {
+    /// Number of ships.
+    pub n: usize,
+    /// The links, grouped by nothing in particular.
+    pub links: Vec<Link>,
+    /// Position gain `eta1`.
+    pub eta1: f64,
+    /// Velocity gain `eta2`.
+    pub eta2: f64,
+    /// Pinning gains `b_i`.
+    pub pinning: Vec<f64>,
+    /// Reference motion (its velocity `v_o(t)`).
+    pub reference: Reference,
+}
+
+impl Coupling {
+    /// Writes the commanded accelerations `u_i` (`u[2 i]`, `u[2 i + 1]`) at time `t`, given the
+    /// current state `x` (positions at `4 i`, `4 i + 1`), the current velocities `vel`
+    /// (`vel[2 i]`, `vel[2 i + 1]`) and the history.
+    pub fn accelerations(&self, t: f64, x: &[f64], vel: &[f64], hist: &History, u: &mut [f64]) {
+        let vo = self.reference.velocity(t);
+        for i in 0..self.n {
+            let b = self.pinning[i];
+            u[2 * i] = -self.eta2 * b * (vel[2 * i] - vo[0]);
+            u[2 * i + 1] = -self.eta2 * b * (vel[2 * i + 1] - vo[1]);
+        }
+        let mut cache: Option<(f64, Loc)> = None;
+        for l in &self.links {
+            let s = l.profile.source_time(t);
+            let (pi, pj) = if s >= t - 1e-12 {
+                // No delay: the current state.
+                (
+                    [x[4 * l.to], x[4 * l.to + 1]],
+                    [x[4 * l.from], x[4 * l.from + 1]],
+                )
+            } else {
+                let loc = match cache {
+                    Some((cs, loc)) if cs == s => loc,
+                    _ => {
+                        let loc = hist.locate(s);
+                        cache = Some((s, loc));
+                        loc
+                    }
+                };
+                (
+                    [
+                        hist.value_at(&loc, 4 * l.to),
+                        hist.value_at(&loc, 4 * l.to + 1),
+                    ],
+                    [
+                        hist.value_at(&loc, 4 * l.from),
+                        hist.value_at(&loc, 4 * l.from + 1),
+                    ],
+                )
+            };
+            let (i, j, a) = (l.to, l.from, l.weight);
+            u[2 * i] -= a
+                * (self.eta1 * (pi[0] - pj[0] - l.spacing[0])
+                    + self.eta2 * (vel[2 * i] - vel[2 * j]));
+            u[2 * i + 1] -= a
+                * (self.eta1 * (pi[1] - pj[1] - l.spacing[1])
+                    + self.eta2 * (vel[2 * i + 1] - vel[2 * j + 1]));
+        }
+    }
+}
