@@ -85,13 +85,19 @@ pub struct Dyadic {
 impl Dyadic {
     /// Zero.
     pub fn zero() -> Self {
-        Dyadic { mant: BigInt::zero(), exp: 0 }
+        Dyadic {
+            mant: BigInt::zero(),
+            exp: 0,
+        }
     }
 
     /// The exact value of a finite `f64`.
     pub fn from_f64(x: f64) -> Self {
         let (m, e) = decompose(x);
-        Dyadic { mant: BigInt::from(m), exp: e }
+        Dyadic {
+            mant: BigInt::from(m),
+            exp: e,
+        }
     }
 
     /// `mant * 2^exp`.
@@ -107,23 +113,35 @@ impl Dyadic {
     /// Exact sum.
     pub fn add(&self, other: &Dyadic) -> Dyadic {
         let e = self.exp.min(other.exp);
-        Dyadic { mant: (&self.mant << (self.exp - e) as u64) + (&other.mant << (other.exp - e) as u64), exp: e }
+        Dyadic {
+            mant: (&self.mant << (self.exp - e) as u64) + (&other.mant << (other.exp - e) as u64),
+            exp: e,
+        }
     }
 
     /// Exact difference.
     pub fn sub(&self, other: &Dyadic) -> Dyadic {
         let e = self.exp.min(other.exp);
-        Dyadic { mant: (&self.mant << (self.exp - e) as u64) - (&other.mant << (other.exp - e) as u64), exp: e }
+        Dyadic {
+            mant: (&self.mant << (self.exp - e) as u64) - (&other.mant << (other.exp - e) as u64),
+            exp: e,
+        }
     }
 
     /// Exact product.
     pub fn mul(&self, other: &Dyadic) -> Dyadic {
-        Dyadic { mant: &self.mant * &other.mant, exp: self.exp + other.exp }
+        Dyadic {
+            mant: &self.mant * &other.mant,
+            exp: self.exp + other.exp,
+        }
     }
 
     /// Absolute value.
     pub fn abs(&self) -> Dyadic {
-        Dyadic { mant: self.mant.abs(), exp: self.exp }
+        Dyadic {
+            mant: self.mant.abs(),
+            exp: self.exp,
+        }
     }
 
     /// Exact comparison of the values.
@@ -144,7 +162,10 @@ pub fn approx_f64(x: &BigInt, exp: i64) -> f64 {
         return 0.0;
     }
     let shift = (bits - 63).max(0);
-    let top = (x.abs() >> shift as u64).iter_u64_digits().next().unwrap_or(0) as f64;
+    let top = (x.abs() >> shift as u64)
+        .iter_u64_digits()
+        .next()
+        .unwrap_or(0) as f64;
     let mut e = exp + shift;
     let mut f = top;
     // Scale gradually so that the intermediate values neither overflow nor underflow early.
@@ -168,9 +189,15 @@ pub fn approx_f64(x: &BigInt, exp: i64) -> f64 {
 /// A lower bound of `num / den` as an `f64`, for `num >= 0` and `den > 0` (exact dyadics):
 /// the largest binary64 value not above the quotient, or `f64::MAX` if it exceeds that.
 pub fn ratio_down(num: &Dyadic, den: &Dyadic) -> f64 {
-    assert!(den.mant.sign() == Sign::Plus, "ratio_down: denominator must be positive");
+    assert!(
+        den.mant.sign() == Sign::Plus,
+        "ratio_down: denominator must be positive"
+    );
     if num.mant.sign() != Sign::Plus {
-        assert!(num.mant.is_zero(), "ratio_down: numerator must be non-negative");
+        assert!(
+            num.mant.is_zero(),
+            "ratio_down: numerator must be non-negative"
+        );
         return 0.0;
     }
     // q = floor(num.mant * 2^k / den.mant) with about 60 significant bits.
@@ -204,23 +231,44 @@ pub struct DyadicMatrix {
 impl DyadicMatrix {
     /// The zero matrix.
     pub fn zeros(rows: usize, cols: usize) -> Self {
-        DyadicMatrix { rows, cols, data: vec![BigInt::zero(); rows * cols], exp: 0 }
+        DyadicMatrix {
+            rows,
+            cols,
+            data: vec![BigInt::zero(); rows * cols],
+            exp: 0,
+        }
     }
 
     /// The exact value of a row-major `f64` matrix (entries must be finite).
     pub fn from_f64(rows: usize, cols: usize, values: &[f64]) -> Self {
         assert_eq!(values.len(), rows * cols);
         let parts: Vec<(i64, i64)> = values.iter().map(|&x| decompose(x)).collect();
-        let exp = parts.iter().filter(|p| p.0 != 0).map(|p| p.1).min().unwrap_or(0);
-        let data = parts.iter().map(|&(m, e)| BigInt::from(m) << (e - exp).max(0) as u64).collect();
-        let mut out = DyadicMatrix { rows, cols, data, exp };
+        let exp = parts
+            .iter()
+            .filter(|p| p.0 != 0)
+            .map(|p| p.1)
+            .min()
+            .unwrap_or(0);
+        let data = parts
+            .iter()
+            .map(|&(m, e)| BigInt::from(m) << (e - exp).max(0) as u64)
+            .collect();
+        let mut out = DyadicMatrix {
+            rows,
+            cols,
+            data,
+            exp,
+        };
         out.normalize();
         out
     }
 
     /// Entry `(i, j)` as a [`Dyadic`].
     pub fn get(&self, i: usize, j: usize) -> Dyadic {
-        Dyadic { mant: self.data[i * self.cols + j].clone(), exp: self.exp }
+        Dyadic {
+            mant: self.data[i * self.cols + j].clone(),
+            exp: self.exp,
+        }
     }
 
     /// Removes the common power of two of all entries (keeps the integers small).
@@ -255,14 +303,24 @@ impl DyadicMatrix {
         let a = self.data_at(e);
         let b = other.data_at(e);
         let data = a.into_iter().zip(b).map(|(x, y)| x + y).collect();
-        let mut out = DyadicMatrix { rows: self.rows, cols: self.cols, data, exp: e };
+        let mut out = DyadicMatrix {
+            rows: self.rows,
+            cols: self.cols,
+            data,
+            exp: e,
+        };
         out.normalize();
         out
     }
 
     /// Exact negation.
     pub fn neg(&self) -> DyadicMatrix {
-        DyadicMatrix { rows: self.rows, cols: self.cols, data: self.data.iter().map(|x| -x).collect(), exp: self.exp }
+        DyadicMatrix {
+            rows: self.rows,
+            cols: self.cols,
+            data: self.data.iter().map(|x| -x).collect(),
+            exp: self.exp,
+        }
     }
 
     /// Exact difference.
@@ -278,7 +336,12 @@ impl DyadicMatrix {
                 data.push(self.data[i * self.cols + j].clone());
             }
         }
-        DyadicMatrix { rows: self.cols, cols: self.rows, data, exp: self.exp }
+        DyadicMatrix {
+            rows: self.cols,
+            cols: self.rows,
+            data,
+            exp: self.exp,
+        }
     }
 
     /// Exact product with a binary64 scalar.
@@ -314,7 +377,12 @@ impl DyadicMatrix {
                 }
             }
         }
-        let mut out = DyadicMatrix { rows: n, cols: m, data, exp: self.exp + other.exp };
+        let mut out = DyadicMatrix {
+            rows: n,
+            cols: m,
+            data,
+            exp: self.exp + other.exp,
+        };
         out.normalize();
         out
     }
@@ -338,7 +406,11 @@ impl DyadicMatrix {
         for (bi, brow) in blocks.iter().enumerate() {
             let mut c0 = 0;
             for (bj, b) in brow.iter().enumerate() {
-                assert_eq!((b.rows, b.cols), (row_sizes[bi], col_sizes[bj]), "block size mismatch");
+                assert_eq!(
+                    (b.rows, b.cols),
+                    (row_sizes[bi], col_sizes[bj]),
+                    "block size mismatch"
+                );
                 if b.data.iter().any(|x| !x.is_zero()) {
                     let sh = (b.exp - exp) as u64;
                     for i in 0..b.rows {
@@ -351,7 +423,12 @@ impl DyadicMatrix {
             }
             r0 += row_sizes[bi];
         }
-        let mut out = DyadicMatrix { rows, cols, data, exp };
+        let mut out = DyadicMatrix {
+            rows,
+            cols,
+            data,
+            exp,
+        };
         out.normalize();
         out
     }
@@ -359,7 +436,9 @@ impl DyadicMatrix {
     /// Whether the matrix equals its transpose exactly.
     pub fn is_symmetric(&self) -> bool {
         self.rows == self.cols
-            && (0..self.rows).all(|i| (0..i).all(|j| self.data[i * self.cols + j] == self.data[j * self.cols + i]))
+            && (0..self.rows).all(|i| {
+                (0..i).all(|j| self.data[i * self.cols + j] == self.data[j * self.cols + i])
+            })
     }
 }
 
@@ -373,7 +452,18 @@ mod tests {
 
     #[test]
     fn decompose_is_exact_for_normals_subnormals_and_zeros() {
-        for &x in &[1.0, -0.73, 0.1, 1e300, -1e-300, 5e-324, -5e-324, 2.2250738585072014e-308, f64::MAX, f64::MIN_POSITIVE / 3.0] {
+        for &x in &[
+            1.0,
+            -0.73,
+            0.1,
+            1e300,
+            -1e-300,
+            5e-324,
+            -5e-324,
+            2.2250738585072014e-308,
+            f64::MAX,
+            f64::MIN_POSITIVE / 3.0,
+        ] {
             let (m, e) = decompose(x);
             // Rebuild through the exact scaling routine and compare bit for bit.
             let back = scale_down(m.unsigned_abs(), e) * if m < 0 { -1.0 } else { 1.0 };
@@ -400,7 +490,9 @@ mod tests {
         assert_eq!(d.cmp_value(&one), Ordering::Equal);
         assert_eq!((1e16 + 1.0) - 1e16, 0.0);
         // 0.1 * 3 - 0.3 is not zero for the binary64 values: exact arithmetic sees it.
-        let x = Dyadic::from_f64(0.1).mul(&Dyadic::from_f64(3.0)).sub(&Dyadic::from_f64(0.3));
+        let x = Dyadic::from_f64(0.1)
+            .mul(&Dyadic::from_f64(3.0))
+            .sub(&Dyadic::from_f64(0.3));
         assert_eq!(x.sign(), Sign::Plus); // 3 * 0.1000000000000000055511 > 0.299999999999999988898
     }
 
@@ -410,9 +502,15 @@ mod tests {
         let ones = DyadicMatrix::from_f64(3, 1, &[1.0, 1.0, 1.0]);
         let s = a.mul(&ones);
         // 1e300 + 2^-1074 - 1e300 = 2^-1074 exactly.
-        assert_eq!(s.get(0, 0).cmp_value(&Dyadic::from_f64(5e-324)), Ordering::Equal);
+        assert_eq!(
+            s.get(0, 0).cmp_value(&Dyadic::from_f64(5e-324)),
+            Ordering::Equal
+        );
         let sq = Dyadic::from_f64(1e300).mul(&Dyadic::from_f64(1e300));
-        assert!(value(&sq).is_infinite(), "1e600 is beyond f64 but exact here");
+        assert!(
+            value(&sq).is_infinite(),
+            "1e600 is beyond f64 but exact here"
+        );
         assert_eq!(sq.mant.sign(), Sign::Plus);
     }
 
@@ -434,20 +532,42 @@ mod tests {
     #[test]
     fn ratio_down_never_rounds_up() {
         // 1/3, 2/3, 1/10 are not binary64: the result must be the value just below.
-        for &(n, d) in &[(1.0, 3.0), (2.0, 3.0), (1.0, 10.0), (7.0, 7.0), (1.0, 1e300), (5e-324, 3.0), (1e300, 1e-300)] {
+        for &(n, d) in &[
+            (1.0, 3.0),
+            (2.0, 3.0),
+            (1.0, 10.0),
+            (7.0, 7.0),
+            (1.0, 1e300),
+            (5e-324, 3.0),
+            (1e300, 1e-300),
+        ] {
             let r = ratio_down(&Dyadic::from_f64(n), &Dyadic::from_f64(d));
             // r <= n/d exactly: r * d <= n.
             let lhs = Dyadic::from_f64(r).mul(&Dyadic::from_f64(d));
-            assert_ne!(lhs.cmp_value(&Dyadic::from_f64(n)), Ordering::Greater, "{n}/{d} -> {r:e}");
+            assert_ne!(
+                lhs.cmp_value(&Dyadic::from_f64(n)),
+                Ordering::Greater,
+                "{n}/{d} -> {r:e}"
+            );
             // and the next binary64 up is above n/d (tightness), unless saturated.
             if r < f64::MAX {
                 let up = f64::from_bits(r.to_bits() + 1);
                 let lhs = Dyadic::from_f64(up).mul(&Dyadic::from_f64(d));
-                assert_eq!(lhs.cmp_value(&Dyadic::from_f64(n)), Ordering::Greater, "{n}/{d} -> {r:e} not tight");
+                assert_eq!(
+                    lhs.cmp_value(&Dyadic::from_f64(n)),
+                    Ordering::Greater,
+                    "{n}/{d} -> {r:e} not tight"
+                );
             }
         }
-        assert_eq!(ratio_down(&Dyadic::from_f64(1.0), &Dyadic::from_f64(4.0)), 0.25);
-        assert_eq!(ratio_down(&Dyadic::from_f64(1e300), &Dyadic::from_f64(1e-300)), f64::MAX);
+        assert_eq!(
+            ratio_down(&Dyadic::from_f64(1.0), &Dyadic::from_f64(4.0)),
+            0.25
+        );
+        assert_eq!(
+            ratio_down(&Dyadic::from_f64(1e300), &Dyadic::from_f64(1e-300)),
+            f64::MAX
+        );
         assert_eq!(ratio_down(&Dyadic::zero(), &Dyadic::from_f64(2.0)), 0.0);
     }
 }

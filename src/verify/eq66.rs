@@ -41,14 +41,23 @@ pub fn minus_tau_m(
     let fre = ft.mul(&re); // F^T R E
     let ftp = ft.mul(p); // F^T P
 
-    let k11 = a.add(&a.transpose()).add(q).scale(tau).add(&ere.scale(tau).scale(tau)).neg();
+    let k11 = a
+        .add(&a.transpose())
+        .add(q)
+        .scale(tau)
+        .add(&ere.scale(tau).scale(tau))
+        .neg();
     let k21 = ftp.scale(tau).neg();
     let k31 = fre.scale(tau).scale(tau).neg();
     let k33 = q.scale(tau).sub(&frf.scale(tau).scale(tau));
     let k12 = k21.transpose();
     let k13 = k31.transpose();
     let zero = DyadicMatrix::zeros(n, n);
-    DyadicMatrix::from_blocks(&[vec![&k11, &k12, &k13], vec![&k21, r, &zero], vec![&k31, &zero, &k33]])
+    DyadicMatrix::from_blocks(&[
+        vec![&k11, &k12, &k13],
+        vec![&k21, r, &zero],
+        vec![&k31, &zero, &k33],
+    ])
 }
 
 #[cfg(test)]
@@ -56,9 +65,19 @@ mod tests {
     use super::*;
 
     /// Float M of eq. 66 written directly from the formula, for comparison.
-    fn float_m(e: &[f64], f: &[f64], p: &[f64], q: &[f64], r: &[f64], n: usize, tau: f64) -> Vec<f64> {
+    fn float_m(
+        e: &[f64],
+        f: &[f64],
+        p: &[f64],
+        q: &[f64],
+        r: &[f64],
+        n: usize,
+        tau: f64,
+    ) -> Vec<f64> {
         let mm = |a: &[f64], b: &[f64]| -> Vec<f64> {
-            (0..n * n).map(|k| (0..n).map(|l| a[(k / n) * n + l] * b[l * n + k % n]).sum()).collect()
+            (0..n * n)
+                .map(|k| (0..n).map(|l| a[(k / n) * n + l] * b[l * n + k % n]).sum())
+                .collect()
         };
         let t = |a: &[f64]| -> Vec<f64> { (0..n * n).map(|k| a[(k % n) * n + k / n]).collect() };
         let ef: Vec<f64> = e.iter().zip(f).map(|(a, b)| a + b).collect();
@@ -103,7 +122,10 @@ mod tests {
             for j in 0..3 * n {
                 let exact = k.get(i, j).to_f64_approx();
                 let float = -tau * m[i * 3 * n + j];
-                assert!((exact - float).abs() <= 1e-14 * (1.0 + float.abs()), "K[{i}][{j}]: {exact} vs {float}");
+                assert!(
+                    (exact - float).abs() <= 1e-14 * (1.0 + float.abs()),
+                    "K[{i}][{j}]: {exact} vs {float}"
+                );
             }
         }
         // The zero blocks are exactly zero.

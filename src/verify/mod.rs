@@ -170,12 +170,22 @@ struct Input {
 fn rows_to_vec(field: &str, rows: &[Vec<f64>], n: usize) -> Result<Vec<f64>, VerifyError> {
     if rows.len() != n {
         let cols = rows.first().map_or(0, |r| r.len());
-        return Err(VerifyError::Size { field: field.to_string(), rows: rows.len(), cols, expected: n });
+        return Err(VerifyError::Size {
+            field: field.to_string(),
+            rows: rows.len(),
+            cols,
+            expected: n,
+        });
     }
     let mut out = Vec::with_capacity(n * n);
     for (i, row) in rows.iter().enumerate() {
         if row.len() != n {
-            return Err(VerifyError::Ragged { field: field.to_string(), row: i, len: row.len(), expected: n });
+            return Err(VerifyError::Ragged {
+                field: field.to_string(),
+                row: i,
+                len: row.len(),
+                expected: n,
+            });
         }
         out.extend_from_slice(row);
     }
@@ -185,7 +195,12 @@ fn rows_to_vec(field: &str, rows: &[Vec<f64>], n: usize) -> Result<Vec<f64>, Ver
 
 fn mat_to_vec(field: &str, m: MatRef<f64>, n: usize) -> Result<Vec<f64>, VerifyError> {
     if m.nrows() != n || m.ncols() != n {
-        return Err(VerifyError::Size { field: field.to_string(), rows: m.nrows(), cols: m.ncols(), expected: n });
+        return Err(VerifyError::Size {
+            field: field.to_string(),
+            rows: m.nrows(),
+            cols: m.ncols(),
+            expected: n,
+        });
     }
     let out: Vec<f64> = (0..n * n).map(|k| m[(k / n, k % n)]).collect();
     check_finite(field, &out, n)?;
@@ -194,7 +209,12 @@ fn mat_to_vec(field: &str, m: MatRef<f64>, n: usize) -> Result<Vec<f64>, VerifyE
 
 fn check_finite(field: &str, v: &[f64], n: usize) -> Result<(), VerifyError> {
     match v.iter().position(|x| !x.is_finite()) {
-        Some(k) => Err(VerifyError::NonFinite { field: field.to_string(), row: k / n, col: k % n, value: v[k] }),
+        Some(k) => Err(VerifyError::NonFinite {
+            field: field.to_string(),
+            row: k / n,
+            col: k % n,
+            value: v[k],
+        }),
         None => Ok(()),
     }
 }
@@ -203,7 +223,10 @@ fn check_delay(field: &str, tau: f64) -> Result<(), VerifyError> {
     if tau.is_finite() && tau > 0.0 {
         Ok(())
     } else {
-        Err(VerifyError::Delay { field: field.to_string(), value: tau })
+        Err(VerifyError::Delay {
+            field: field.to_string(),
+            value: tau,
+        })
     }
 }
 
@@ -211,7 +234,10 @@ fn check_delay(field: &str, tau: f64) -> Result<(), VerifyError> {
 ///
 /// Malformed input (ragged rows, size mismatch, NaN/inf, delay <= 0) is an error; a certificate
 /// that does not prove stability is a normal outcome with `valid = false`.
-pub fn verify_certificate(cert: &crate::report::Certificate, at: f64) -> Result<VerifyOutcome, VerifyError> {
+pub fn verify_certificate(
+    cert: &crate::report::Certificate,
+    at: f64,
+) -> Result<VerifyOutcome, VerifyError> {
     Ok(verify_certificate_detailed(cert, at)?.outcome)
 }
 
@@ -224,7 +250,12 @@ pub fn verify_certificate_detailed(
     check_delay("delay to check at", at)?;
     let n = cert.E.len();
     if n == 0 {
-        return Err(VerifyError::Size { field: "certificate.E".into(), rows: 0, cols: 0, expected: 1 });
+        return Err(VerifyError::Size {
+            field: "certificate.E".into(),
+            rows: 0,
+            cols: 0,
+            expected: 1,
+        });
     }
     let input = Input {
         n,
@@ -249,7 +280,12 @@ pub fn verify_matrices(
     check_delay("tau", tau)?;
     let n = e.nrows();
     if n == 0 || e.ncols() != n {
-        return Err(VerifyError::Size { field: "E".into(), rows: e.nrows(), cols: e.ncols(), expected: n.max(1) });
+        return Err(VerifyError::Size {
+            field: "E".into(),
+            rows: e.nrows(),
+            cols: e.ncols(),
+            expected: n.max(1),
+        });
     }
     let input = Input {
         n,
@@ -288,7 +324,12 @@ fn block_of(k: usize, n: usize) -> String {
 fn prove(input: &Input, tau: f64) -> Verification {
     let n = input.n;
     let fail = |msg: String| Verification {
-        outcome: VerifyOutcome { valid: false, delay: tau, proven_margin: None, failed: Some(msg) },
+        outcome: VerifyOutcome {
+            valid: false,
+            delay: tau,
+            proven_margin: None,
+            failed: Some(msg),
+        },
         bounds: None,
     };
     for (name, v) in [("P", &input.p), ("Q", &input.q), ("R", &input.r)] {
@@ -351,10 +392,20 @@ fn prove(input: &Input, tau: f64) -> Verification {
             });
         }
     }
-    let bounds = Bounds { p: lows[0], q: lows[1], r: lows[2], minus_m: lows[3] };
+    let bounds = Bounds {
+        p: lows[0],
+        q: lows[1],
+        r: lows[2],
+        minus_m: lows[3],
+    };
     let margin = lows.iter().cloned().fold(f64::INFINITY, f64::min);
     Verification {
-        outcome: VerifyOutcome { valid: true, delay: tau, proven_margin: Some(margin), failed: None },
+        outcome: VerifyOutcome {
+            valid: true,
+            delay: tau,
+            proven_margin: Some(margin),
+            failed: None,
+        },
         bounds: Some(bounds),
     }
 }

@@ -87,7 +87,12 @@ fn log2_floor(x: &BigInt, exp: i64) -> i64 {
 /// Floating-point estimate of the smallest eigenvalue of the exact symmetric matrix `k`.
 fn smallest_eigenvalue_estimate(k: &DyadicMatrix) -> f64 {
     let n = k.rows;
-    let top = k.data.iter().filter(|x| !x.is_zero()).map(|x| log2_floor(x, k.exp)).max();
+    let top = k
+        .data
+        .iter()
+        .filter(|x| !x.is_zero())
+        .map(|x| log2_floor(x, k.exp))
+        .max();
     let Some(top) = top else { return 0.0 };
     let a = Mat::from_fn(n, n, |i, j| approx_f64(&k.data[i * n + j], k.exp - top));
     match a.self_adjoint_eigenvalues(Side::Lower) {
@@ -141,8 +146,17 @@ fn lower_inverse(l: &[f64], n: usize) -> Vec<f64> {
 fn attempt(k: &DyadicMatrix, c: &Dyadic, delta: &[i64]) -> Option<(Dyadic, Dyadic)> {
     let n = k.rows;
     // K_c = K - c I, exactly.
-    let shift = DyadicMatrix { rows: n, cols: n, data: identity_data(n, &c.mant), exp: c.exp };
-    let kc = if c.mant.is_zero() { k.clone() } else { k.sub(&shift) };
+    let shift = DyadicMatrix {
+        rows: n,
+        cols: n,
+        data: identity_data(n, &c.mant),
+        exp: c.exp,
+    };
+    let kc = if c.mant.is_zero() {
+        k.clone()
+    } else {
+        k.sub(&shift)
+    };
     // Diagonal congruence D = diag(2^delta_i), exact on the integers: D K_c D = kd * 2^t.
     let dmin = *delta.iter().min()?;
     let mut kd = Vec::with_capacity(n * n);
@@ -153,8 +167,9 @@ fn attempt(k: &DyadicMatrix, c: &Dyadic, delta: &[i64]) -> Option<(Dyadic, Dyadi
     }
     let t = kc.exp + 2 * dmin;
     // Floating-point preconditioner from the scaled matrix (diagonal about 1).
-    let af: Vec<f64> =
-        (0..n * n).map(|idx| approx_f64(&kc.data[idx], kc.exp + delta[idx / n] + delta[idx % n])).collect();
+    let af: Vec<f64> = (0..n * n)
+        .map(|idx| approx_f64(&kc.data[idx], kc.exp + delta[idx / n] + delta[idx % n]))
+        .collect();
     let l = cholesky(&af, n)?;
     let xf = lower_inverse(&l, n);
     // X' rounded to integers, row i scaled by 2^s_i: X'_ij = x[i][j] * 2^s[i] (exact from here on).
@@ -228,7 +243,10 @@ fn attempt(k: &DyadicMatrix, c: &Dyadic, delta: &[i64]) -> Option<(Dyadic, Dyadi
             return None;
         }
         let gap = Dyadic::new(g, smin + s[i] + t);
-        if best.as_ref().is_none_or(|b| gap.cmp_value(b) == Ordering::Less) {
+        if best
+            .as_ref()
+            .is_none_or(|b| gap.cmp_value(b) == Ordering::Less)
+        {
             best = Some(gap);
         }
     }
@@ -278,7 +296,9 @@ pub fn prove_positive_definite(k: &DyadicMatrix) -> Definiteness {
         }
     }
     // delta_i ~ -log2(K_ii)/2 so that D K D has a diagonal in [1/2, 4).
-    let delta: Vec<i64> = (0..n).map(|i| -(log2_floor(&k.data[i * n + i], k.exp).div_euclid(2))).collect();
+    let delta: Vec<i64> = (0..n)
+        .map(|i| -(log2_floor(&k.data[i * n + i], k.exp).div_euclid(2)))
+        .collect();
     let estimate = smallest_eigenvalue_estimate(k);
     let mut shifts = Vec::new();
     if estimate > 0.0 && estimate.is_finite() {
@@ -313,7 +333,9 @@ mod tests {
 
     #[test]
     fn identity_and_known_spectrum() {
-        assert!(lower_bound(&exact(3, &[1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0])).unwrap() > 0.89);
+        assert!(
+            lower_bound(&exact(3, &[1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0])).unwrap() > 0.89
+        );
         // [[2,1],[1,2]] has eigenvalues 1 and 3: the bound must be <= 1 and reasonably tight.
         let b = lower_bound(&exact(2, &[2.0, 1.0, 1.0, 2.0])).unwrap();
         assert!(b <= 1.0 && b > 0.85, "bound {b}");
@@ -323,11 +345,16 @@ mod tests {
     fn singular_psd_is_rejected() {
         // [[1,1],[1,1]] is PSD with eigenvalue 0: strictness must reject it.
         let r = prove_positive_definite(&exact(2, &[1.0, 1.0, 1.0, 1.0]));
-        assert!(matches!(r, Definiteness::NotProven(Obstruction::Unproven { .. })), "{r:?}");
+        assert!(
+            matches!(r, Definiteness::NotProven(Obstruction::Unproven { .. })),
+            "{r:?}"
+        );
         // A rank-deficient 3x3 Gram matrix v v^T + w w^T.
         let v = [1.0, 2.0, 3.0];
         let w = [0.5, -1.0, 0.25];
-        let g: Vec<f64> = (0..9).map(|k| v[k / 3] * v[k % 3] + w[k / 3] * w[k % 3]).collect();
+        let g: Vec<f64> = (0..9)
+            .map(|k| v[k / 3] * v[k % 3] + w[k / 3] * w[k % 3])
+            .collect();
         assert!(lower_bound(&exact(3, &g)).is_none());
     }
 
@@ -338,14 +365,26 @@ mod tests {
         let a = 1.0 - 2f64.powi(-40);
         let b = lower_bound(&exact(2, &[1.0, a, a, 1.0])).unwrap();
         assert!(b > 0.0 && b <= 2f64.powi(-40), "bound {b:e}");
-        let r = prove_positive_definite(&exact(2, &[1.0, 1.0 + 2f64.powi(-52), 1.0 + 2f64.powi(-52), 1.0]));
-        assert!(matches!(r, Definiteness::NotProven(_)), "indefinite by 2^-52");
+        let r = prove_positive_definite(&exact(
+            2,
+            &[1.0, 1.0 + 2f64.powi(-52), 1.0 + 2f64.powi(-52), 1.0],
+        ));
+        assert!(
+            matches!(r, Definiteness::NotProven(_)),
+            "indefinite by 2^-52"
+        );
     }
 
     #[test]
     fn negative_diagonal_is_named() {
         let r = prove_positive_definite(&exact(2, &[1.0, 0.0, 0.0, -0.0]));
-        assert_eq!(r, Definiteness::NotProven(Obstruction::NonPositiveDiagonal { index: 1, value: 0.0 }));
+        assert_eq!(
+            r,
+            Definiteness::NotProven(Obstruction::NonPositiveDiagonal {
+                index: 1,
+                value: 0.0
+            })
+        );
     }
 
     #[test]
@@ -360,5 +399,59 @@ mod tests {
         // Same pattern with determinant 1e300 * 1e-300 * 0.25 - 1 < 0: indefinite.
         let k = exact(2, &[0.5e300, 1.0, 1.0, 0.5e-300]);
         assert!(lower_bound(&k).is_none());
+    }
+
+    /// Symmetric matrix from a lower-triangle generator, mirrored so it is exactly symmetric.
+    fn sym(n: usize, f: impl Fn(usize, usize) -> f64) -> Vec<f64> {
+        let mut a = vec![0.0; n * n];
+        for i in 0..n {
+            for j in 0..=i {
+                let v = f(i, j);
+                a[i * n + j] = v;
+                a[j * n + i] = v;
+            }
+        }
+        a
+    }
+
+    fn float_min_eig(n: usize, a: &[f64]) -> f64 {
+        let m = Mat::from_fn(n, n, |i, j| a[i * n + j]);
+        m.self_adjoint_eigenvalues(Side::Lower).unwrap()[0]
+    }
+
+    proptest::proptest! {
+        #![proptest_config(proptest::prelude::ProptestConfig::with_cases(64))]
+
+        /// `B B^T + 0.1 I` is positive definite: it must be proven, with a bound below the
+        /// float smallest eigenvalue and not far from it.
+        #[test]
+        fn random_spd_matrices_are_proven(n in 1usize..9, seed in proptest::collection::vec(-1.0f64..1.0, 64)) {
+            let b = |i: usize, k: usize| seed[(i * 8 + k) % 64];
+            let a = sym(n, |i, j| (0..n).map(|k| b(i, k) * b(j, k)).sum::<f64>() + if i == j { 0.1 } else { 0.0 });
+            let est = float_min_eig(n, &a);
+            let bound = lower_bound(&exact(n, &a));
+            proptest::prop_assert!(bound.is_some(), "SPD matrix not proven, float min eig {}", est);
+            let bound = bound.unwrap();
+            proptest::prop_assert!(bound > 0.0 && bound <= est * (1.0 + 1e-9), "bound {} vs float {}", bound, est);
+            proptest::prop_assert!(bound >= 0.5 * est, "bound {} much weaker than float {}", bound, est);
+        }
+
+        /// `H diag(lambda) H` with a Householder reflector H and one eigenvalue in [-2, -0.1]
+        /// has a negative eigenvalue: it must never be proven.
+        #[test]
+        fn random_matrices_with_a_negative_eigenvalue_are_rejected(
+            n in 1usize..9,
+            v in proptest::collection::vec(-1.0f64..1.0, 8),
+            lam in proptest::collection::vec(0.1f64..2.0, 8),
+            neg in -2.0f64..-0.1,
+            which in 0usize..8,
+        ) {
+            let vv: f64 = v[..n].iter().map(|x| x * x).sum::<f64>().max(1e-3);
+            let h = |i: usize, j: usize| if i == j { 1.0 } else { 0.0 } - 2.0 * v[i] * v[j] / vv;
+            let l = |k: usize| if k == which % n { neg } else { lam[k] };
+            let a = sym(n, |i, j| (0..n).map(|k| h(i, k) * l(k) * h(j, k)).sum());
+            proptest::prop_assert!(float_min_eig(n, &a) < 0.0);
+            proptest::prop_assert!(lower_bound(&exact(n, &a)).is_none());
+        }
     }
 }

@@ -1,1 +1,514 @@
-//! Integration tests for `verify`.
+//! Integration tests for `verify`: real eq. 66 certificates (Clarabel) proven exactly at their
+//! delay and at smaller delays, tampered and hand-made bad certificates rejected with the right
+//! reason, malformed input, and the binary's exit codes and messages.
+
+use delaycert::criteria::eq66::{self, Eq66Outcome, Eq66Settings};
+use delaycert::model::{DelaySystem, Formulation};
+use delaycert::report::{
+    Certificate, ExactInfo, InputInfo, Report, SearchInfo, SystemSummary, ToolInfo, REPORT_SCHEMA,
+};
+use delaycert::verify::{
+    verify_certificate, verify_certificate_detailed, verify_matrices, VerifyError,
+};
+use faer::{Mat, Side};
+use serde::Deserialize;
+
+use crate::common;
+
+fn mat(rows: &[&[f64]]) -> Mat<f64> {
+    Mat::from_fn(rows.len(), rows[0].len(), |i, j| rows[i][j])
+}
+
+fn rows(m: &Mat<f64>) -> Vec<Vec<f64>> {
+    (0..m.nrows())
+        .map(|i| (0..m.ncols()).map(|j| m[(i, j)]).collect())
+        .collect()
+}
+
+/// The classic example `E = [[-2,0],[0,-0.9]], F = [[-1,0],[-1,-1]]` (math.md section 7).
+fn classic() -> DelaySystem {
+    DelaySystem {
+        e: mat(&[&[-2.0, 0.0], &[0.0, -0.9]]),
+        f: mat(&[&[-1.0, 0.0], &[-1.0, -1.0]]),
+        formulation: Formulation::General,
+    }
+}
+
+/// An eq. 66 certificate from Clarabel at `tau` (the test fails if the solver finds none).
+fn certificate(sys: &DelaySystem, tau: f64) -> Certificate {
+    match eq66::solve(sys, tau, &Eq66Settings::default()) {
+        Eq66Outcome::Feasible(s) => Certificate {
+            delay: tau,
+            P: rows(&s.p),
+            Q: rows(&s.q),
+            R: rows(&s.r),
+            E: rows(&sys.e),
+            F: rows(&sys.f),
+            margin: s.margin,
+        },
+        other => panic!("eq. 66 at tau = {tau} should be feasible: {other:?}"),
+    }
+}
+
+fn to_mat(r: &[Vec<f64>]) -> Mat<f64> {
+    Mat::from_fn(r.len(), r.len(), |i, j| r[i][j])
+}
+
+/// Floating-point smallest eigenvalues of P, Q, R and -M (an independent estimate, not a proof).
+fn float_min_eigs(c: &Certificate, tau: f64) -> [f64; 4] {
+    let min = |m: &Mat<f64>| m.self_adjoint_eigenvalues(Side::Lower).unwrap()[0];
+    let (e, f, p, q, r) = (
+        to_mat(&c.E),
+        to_mat(&c.F),
+        to_mat(&c.P),
+        to_mat(&c.Q),
+        to_mat(&c.R),
+    );
+    let m = eq66::m_matrix(
+        e.as_ref(),
+        f.as_ref(),
+        tau,
+        p.as_ref(),
+        q.as_ref(),
+        r.as_ref(),
+    );
+    [min(&p), min(&q), min(&r), min(&(-m))]
+}
+
+#[test]
+fn classic_eq66_certificate_is_proven_at_its_delay_and_every_smaller_one() {
+    let sys = classic();
+    let h = 0.9;
+    let cert = certificate(&sys, h);
+    let v = verify_certificate_detailed(&cert, h).unwrap();
+    assert!(v.outcome.valid, "{:?}", v.outcome.failed);
+    let b = v.bounds.unwrap();
+    let float = float_min_eigs(&cert, h);
+    // Each proven bound is below the float eigenvalue (up to float error) and not far below it.
+    for (proven, est) in [b.p, b.q, b.r, b.minus_m].into_iter().zip(float) {
+        assert!(
+            proven > 0.0 && proven <= est * (1.0 + 1e-9),
+            "bound {proven:e} vs float {est:e}"
+        );
+        assert!(
+            proven >= 0.85 * est,
+            "bound {proven:e} far below float estimate {est:e}"
+        );
+    }
+    let margin = v.outcome.proven_margin.unwrap();
+    assert_eq!(margin, b.p.min(b.q).min(b.r).min(b.minus_m));
+    // math.md section 4: the same P, Q, R prove every delay in (0, h].
+    for tau in [0.75 * h, 0.5 * h, 0.25 * h, 0.01 * h, 1e-6] {
+        let o = verify_certificate(&cert, tau).unwrap();
+        assert!(o.valid, "tau = {tau}: {:?}", o.failed);
+        assert_eq!(o.delay, tau);
+        assert!(float_min_eigs(&cert, tau)[3] > 0.0);
+    }
+}
+
+#[test]
+fn certificate_checked_far_above_its_delay_fails_on_m() {
+    let sys = classic();
+    let cert = certificate(&sys, 0.9);
+    // At 3 s (above the eq. 66 limit 0.998 of this system) the same P, Q, R must fail.
+    let o = verify_certificate(&cert, 3.0).unwrap();
+    assert!(!o.valid);
+    assert!(
+        float_min_eigs(&cert, 3.0)[3] < 0.0,
+        "independent float check agrees M(3) is not < 0"
+    );
+    let why = o.failed.unwrap();
+    assert!(
+        why.starts_with("M(tau = 3) is not negative definite"),
+        "{why}"
+    );
+    assert_eq!(o.proven_margin, None);
+}
+
+#[test]
+fn fig2_six_ship_certificate_is_proven() {
+    // The reduced Fig. 2 system (N = 11, M is 33 x 33) at 1.5 s, below its certified 1.77 s.
+    let topo =
+        delaycert::model::topology::load(common::topology("tao2025-fig2.json").to_str().unwrap())
+            .unwrap();
+    let delaycert::model::Plant::Fleet(fleet) = topo.plant else {
+        panic!("fig2 is a fleet file")
+    };
+    let sys = delaycert::model::closed_loop::closed_loop(&fleet, Formulation::Reduced);
+    assert_eq!(sys.dim(), 11);
+    let cert = certificate(&sys, 1.5);
+    let o = verify_certificate(&cert, 1.5).unwrap();
+    assert!(o.valid, "{:?}", o.failed);
+    let est = float_min_eigs(&cert, 1.5)
+        .into_iter()
+        .fold(f64::INFINITY, f64::min);
+    let m = o.proven_margin.unwrap();
+    assert!(
+        m > 0.0 && m <= est * (1.0 + 1e-9),
+        "proven {m:e} vs float {est:e}"
+    );
+}
+
+#[test]
+fn tampered_off_diagonal_entry_is_caught_as_asymmetry() {
+    let mut cert = certificate(&classic(), 0.9);
+    cert.P[0][1] += 1e-3;
+    let o = verify_certificate(&cert, 0.9).unwrap();
+    assert!(!o.valid);
+    let why = o.failed.unwrap();
+    assert!(why.starts_with("P is not symmetric: P[0][1] = "), "{why}");
+    assert!(why.contains("but P[1][0] = "), "{why}");
+}
+
+#[test]
+fn tampered_diagonal_entry_breaks_m() {
+    // Near the eq. 66 limit (0.998) the certificate has little slack: lowering P[0][0] by 1e-3
+    // keeps P > 0 but breaks M < 0, and verify must name M.
+    let mut cert = certificate(&classic(), 0.99);
+    assert!(verify_certificate(&cert, 0.99).unwrap().valid);
+    cert.P[0][0] -= 1e-3;
+    assert!(
+        float_min_eigs(&cert, 0.99)[0] > 0.0,
+        "P stays positive definite"
+    );
+    assert!(
+        float_min_eigs(&cert, 0.99)[3] < 0.0,
+        "independent float check: M(0.99) is no longer < 0"
+    );
+    let o = verify_certificate(&cert, 0.99).unwrap();
+    assert!(!o.valid);
+    let why = o.failed.unwrap();
+    assert!(
+        why.starts_with("M(tau = 0.99) is not negative definite"),
+        "{why}"
+    );
+}
+
+#[test]
+fn indefinite_p_is_rejected_as_p() {
+    let mut cert = certificate(&classic(), 0.5);
+    // Positive diagonal, eigenvalues 3 and -1.
+    cert.P = vec![vec![1.0, 2.0], vec![2.0, 1.0]];
+    let o = verify_certificate(&cert, 0.5).unwrap();
+    let why = o.failed.unwrap();
+    assert!(
+        why.starts_with("P is not positive definite: its smallest eigenvalue is about -1.000e0"),
+        "{why}"
+    );
+    // A negative diagonal entry of R is named exactly.
+    let mut cert = certificate(&classic(), 0.5);
+    cert.R[1][1] = -cert.R[1][1];
+    let why = verify_certificate(&cert, 0.5).unwrap().failed.unwrap();
+    assert!(
+        why.starts_with("R is not positive definite: its diagonal entry R[1][1] = -"),
+        "{why}"
+    );
+}
+
+#[test]
+fn singular_psd_q_is_rejected_strictly() {
+    let mut cert = certificate(&classic(), 0.5);
+    cert.Q = vec![vec![1.0, 1.0], vec![1.0, 1.0]]; // eigenvalues 2 and 0
+    let o = verify_certificate(&cert, 0.5).unwrap();
+    assert!(!o.valid);
+    let why = o.failed.unwrap();
+    assert!(
+        why.starts_with("Q ") && why.contains("positive definite"),
+        "{why}"
+    );
+}
+
+#[test]
+fn hand_made_scalar_certificate_with_negative_zero_and_subnormal_inputs() {
+    // x' = -x(t - tau) written as E = -0.0 (negative zero), F = -1 plus a subnormal perturbation of
+    // E in a second, decoupled state. P, Q, R picked by hand; the float check agrees.
+    let e = mat(&[&[-0.0, 0.0], &[0.0, -1.0 + 5e-324]]);
+    let f = mat(&[&[-1.0, -0.0], &[0.0, -0.5]]);
+    let p = mat(&[&[1.0, -0.0], &[0.0, 1.0]]);
+    let q = mat(&[&[0.25, 0.0], &[0.0, 0.25]]);
+    let r = mat(&[&[0.5, 0.0], &[0.0, 0.5]]);
+    let tau = 0.25;
+    let o = verify_matrices(
+        e.as_ref(),
+        f.as_ref(),
+        tau,
+        p.as_ref(),
+        q.as_ref(),
+        r.as_ref(),
+    )
+    .unwrap();
+    let m = eq66::m_matrix(
+        e.as_ref(),
+        f.as_ref(),
+        tau,
+        p.as_ref(),
+        q.as_ref(),
+        r.as_ref(),
+    );
+    let float_max = (-m).self_adjoint_eigenvalues(Side::Lower).unwrap()[0];
+    assert!(
+        float_max > 0.0,
+        "hand-made certificate must be valid in floats too: {float_max}"
+    );
+    assert!(o.valid, "{:?}", o.failed);
+    let margin = o.proven_margin.unwrap();
+    assert!(margin > 0.0 && margin <= float_max.min(0.25) * (1.0 + 1e-12));
+}
+
+#[test]
+fn malformed_certificates_are_errors_that_name_the_field() {
+    let good = certificate(&classic(), 0.5);
+    let mut c = good.clone();
+    c.P[1].pop();
+    let e = verify_certificate(&c, 0.5).unwrap_err();
+    assert!(
+        matches!(&e, VerifyError::Ragged { field, row: 1, len: 1, expected: 2 } if field == "certificate.P"),
+        "{e:?}"
+    );
+    assert!(
+        e.to_string()
+            .starts_with("certificate.P[1] has 1 entries, expected 2"),
+        "{e}"
+    );
+    let mut c = good.clone();
+    c.F.push(vec![0.0, 0.0]);
+    let e = verify_certificate(&c, 0.5).unwrap_err();
+    assert!(
+        e.to_string()
+            .starts_with("certificate.F is 3 x 2, expected 2 x 2"),
+        "{e}"
+    );
+    let mut c = good.clone();
+    c.Q[0][0] = f64::NAN;
+    assert!(verify_certificate(&c, 0.5)
+        .unwrap_err()
+        .to_string()
+        .contains("certificate.Q[0][0] = NaN"));
+    assert!(matches!(
+        verify_certificate(&good, 0.0),
+        Err(VerifyError::Delay { .. })
+    ));
+    assert!(matches!(
+        verify_certificate(&good, -1.0),
+        Err(VerifyError::Delay { .. })
+    ));
+    assert!(matches!(
+        verify_certificate(&good, f64::INFINITY),
+        Err(VerifyError::Delay { .. })
+    ));
+    let e = Mat::<f64>::zeros(2, 2);
+    let p3 = Mat::<f64>::identity(3, 3);
+    let err = verify_matrices(
+        e.as_ref(),
+        e.as_ref(),
+        0.5,
+        p3.as_ref(),
+        e.as_ref(),
+        e.as_ref(),
+    )
+    .unwrap_err();
+    assert!(
+        err.to_string().starts_with("P is 3 x 3, expected 2 x 2"),
+        "{err}"
+    );
+}
+
+// ---- through the real binary ----
+
+fn report_json(cert: Option<Certificate>, certified_delay: f64) -> String {
+    let report = Report {
+        schema: REPORT_SCHEMA.to_string(),
+        tool: ToolInfo {
+            name: "delaycert".into(),
+            version: "0.1.0".into(),
+        },
+        input: InputInfo {
+            path: "topologies/classic-2x2.json".into(),
+            sha256: "0".repeat(64),
+        },
+        system: SystemSummary {
+            ships: 0,
+            state_dim: 2,
+            formulation: "general".into(),
+            laplacian_eigenvalues: vec![],
+            delay_free_stable: true,
+            spectral_abscissa: -0.38,
+        },
+        criterion: "eq66".into(),
+        certified_delay,
+        search: SearchInfo {
+            lower: certified_delay,
+            upper: certified_delay,
+            tolerance: 1e-4,
+            solves: 1,
+        },
+        verdict: if cert.is_some() {
+            "certified".into()
+        } else {
+            "not-certified".into()
+        },
+        certificate: cert,
+        exact: ExactInfo {
+            delay_margin: serde_json::json!(6.1725813712),
+            crossing_frequency: Some(0.4359),
+        },
+        conservatism: None,
+        crosscheck: vec![],
+        requirement: None,
+        settings: serde_json::json!({}),
+        timing_ms: serde_json::json!({}),
+    };
+    serde_json::to_string_pretty(&report).unwrap()
+}
+
+/// The JSON of `verify --format json`; unknown fields are an error so the schema cannot drift.
+#[derive(Deserialize, Debug)]
+#[serde(deny_unknown_fields)]
+struct VerifyJson {
+    valid: bool,
+    delay: f64,
+    proven_margin: Option<f64>,
+    failed: Option<String>,
+}
+
+#[test]
+fn binary_accepts_a_valid_report_with_exit_0() {
+    let dir = common::tempdir("verify-valid");
+    let cert = certificate(&classic(), 0.9);
+    let path = common::write(&dir, "report.json", &report_json(Some(cert), 0.9));
+    let r = common::run(["verify", path.to_str().unwrap()]);
+    assert_eq!(r.code, 0, "{}{}", r.stdout, r.stderr);
+    assert!(
+        r.stdout.contains("certificate VALID at tau = 0.9 s"),
+        "{}",
+        r.stdout
+    );
+    assert!(r.stdout.contains("proven margin: "), "{}", r.stdout);
+    assert!(
+        r.stdout.contains("every constant delay in [0, 0.9] s"),
+        "{}",
+        r.stdout
+    );
+
+    let r = common::run(["verify", path.to_str().unwrap(), "--format", "json"]);
+    assert_eq!(r.code, 0, "{}", r.stderr);
+    let j: VerifyJson = serde_json::from_str(&r.stdout).unwrap();
+    assert!(
+        j.valid && j.delay == 0.9 && j.failed.is_none() && j.proven_margin.unwrap() > 0.0,
+        "{j:?}"
+    );
+
+    let r = common::run([
+        "verify",
+        path.to_str().unwrap(),
+        "--at",
+        "0.3",
+        "--format",
+        "json",
+    ]);
+    let j: VerifyJson = serde_json::from_str(&r.stdout).unwrap();
+    assert_eq!(r.code, 0);
+    assert!(j.valid && j.delay == 0.3, "{j:?}");
+
+    let r = common::run(["verify", path.to_str().unwrap(), "--at", "3"]);
+    assert_eq!(r.code, 1, "{}", r.stdout);
+    assert!(r.stdout.contains("REJECTED at tau = 3 s"), "{}", r.stdout);
+    assert!(
+        r.stdout.contains("M(tau = 3) is not negative definite"),
+        "{}",
+        r.stdout
+    );
+
+    let r = common::run(["verify", path.to_str().unwrap(), "--at=-1"]);
+    assert_eq!(r.code, 2);
+    assert!(r.stderr.contains("--at -1"), "{}", r.stderr);
+}
+
+#[test]
+fn binary_rejects_tampered_reports_with_exit_1_and_the_reason() {
+    let dir = common::tempdir("verify-tampered");
+    let mut cert = certificate(&classic(), 0.9);
+    cert.P[1][0] += 1e-3;
+    let path = common::write(&dir, "tampered.json", &report_json(Some(cert), 0.9));
+    let r = common::run(["verify", path.to_str().unwrap(), "--format", "json"]);
+    assert_eq!(r.code, 1, "{}{}", r.stdout, r.stderr);
+    let j: VerifyJson = serde_json::from_str(&r.stdout).unwrap();
+    assert!(!j.valid && j.proven_margin.is_none());
+    assert!(j.failed.unwrap().starts_with("P is not symmetric: P[0][1]"));
+
+    // A report that claims more than its certificate proves.
+    let cert = certificate(&classic(), 0.5);
+    let path = common::write(&dir, "overclaim.json", &report_json(Some(cert), 0.9));
+    let r = common::run(["verify", path.to_str().unwrap()]);
+    assert_eq!(r.code, 1, "{}", r.stdout);
+    assert!(
+        r.stdout
+            .contains("claims certified_delay = 0.9 but its certificate is for delay 0.5"),
+        "{}",
+        r.stdout
+    );
+
+    // A report with no certificate has nothing to verify.
+    let path = common::write(&dir, "none.json", &report_json(None, 0.0));
+    let r = common::run(["verify", path.to_str().unwrap()]);
+    assert_eq!(r.code, 1);
+    assert!(
+        r.stdout
+            .contains("the report contains no certificate (verdict: not-certified"),
+        "{}",
+        r.stdout
+    );
+}
+
+#[test]
+fn binary_exits_2_on_malformed_or_unreadable_reports_naming_file_and_field() {
+    let dir = common::tempdir("verify-malformed");
+    let mut cert = certificate(&classic(), 0.5);
+    cert.R[1] = vec![1.0];
+    let path = common::write(&dir, "ragged.json", &report_json(Some(cert), 0.5));
+    let p = path.to_str().unwrap();
+    let r = common::run(["verify", p]);
+    assert_eq!(r.code, 2);
+    assert!(
+        r.stderr
+            .contains(&format!("{p}: certificate.R[1] has 1 entries, expected 2")),
+        "{}",
+        r.stderr
+    );
+
+    let path = common::write(&dir, "garbage.json", "{ not json");
+    let r = common::run(["verify", path.to_str().unwrap()]);
+    assert_eq!(r.code, 2);
+    assert!(
+        r.stderr.contains("garbage.json: not valid JSON"),
+        "{}",
+        r.stderr
+    );
+
+    let path = common::write(
+        &dir,
+        "schema.json",
+        r#"{"schema": "other/1", "certificate": null}"#,
+    );
+    let r = common::run(["verify", path.to_str().unwrap()]);
+    assert_eq!(r.code, 2);
+    assert!(
+        r.stderr
+            .contains("field `schema` is \"other/1\", expected \"delaycert.report/1\""),
+        "{}",
+        r.stderr
+    );
+
+    let text = report_json(Some(certificate(&classic(), 0.5)), 0.5).replace("\"P\"", "\"Pp\"");
+    let path = common::write(&dir, "field.json", &text);
+    let r = common::run(["verify", path.to_str().unwrap()]);
+    assert_eq!(r.code, 2);
+    assert!(r.stderr.contains("field `certificate`"), "{}", r.stderr);
+
+    let r = common::run(["verify", dir.join("missing.json").to_str().unwrap()]);
+    assert_eq!(r.code, 2);
+    assert!(r.stderr.contains("missing.json"), "{}", r.stderr);
+
+    let r = common::run(["verify", p, "--format", "junit"]);
+    assert_eq!(r.code, 2);
+}
