@@ -365,4 +365,31 @@ mod tests {
             }
         }
     }
+
+    proptest::proptest! {
+        #![proptest_config(proptest::test_runner::Config::with_cases(48))]
+        /// Random weighted digraphs (a chain 1 -> 2 -> ... -> n guarantees a spanning tree),
+        /// random gains and pinning of the root or of nobody: the reduced characteristic
+        /// polynomial times s (pinned) or s^2 (unpinned) is the full one.
+        #[test]
+        fn reduced_equals_full_on_random_fleets(
+            n in 2usize..7,
+            weights in proptest::collection::vec(0.0f64..2.0, 49),
+            eta1 in 0.1f64..3.0,
+            eta2 in 0.1f64..3.0,
+            b in proptest::collection::vec(0.0f64..1.5, 7),
+            pinned in proptest::bool::ANY,
+        ) {
+            let a = Mat::from_fn(n, n, |i, j| {
+                if i == j { 0.0 } else if i == j + 1 { 0.5 + weights[i * 7 + j] } else if weights[i * 7 + j] > 1.2 { weights[i * 7 + j] } else { 0.0 }
+            });
+            let pinning: Vec<f64> = (0..n).map(|i| if !pinned { 0.0 } else if i == 0 { 0.2 + b[0] } else { b[i] }).collect();
+            let fleet = Fleet::from_adjacency(a, eta1, eta2, pinning).unwrap();
+            let zeros = if pinned { 1 } else { 2 };
+            let red = closed_loop(&fleet, Formulation::Reduced);
+            proptest::prop_assert_eq!(red.dim(), 2 * n - zeros);
+            let d = poly_distance(&full_sum(&fleet), &sum(&red), zeros);
+            proptest::prop_assert!(d < 1e-10, "polynomials differ by {}", d);
+        }
+    }
 }

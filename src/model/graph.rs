@@ -199,3 +199,58 @@ pub fn name_list(names: &[String], ships: &[usize]) -> String {
     };
     format!("{}{more}", shown.join(", "))
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn mat(rows: &[&[f64]]) -> Mat<f64> {
+        Mat::from_fn(rows.len(), rows.len(), |i, j| rows[i][j])
+    }
+
+    #[test]
+    fn fig2_roots_are_the_first_two_ships() {
+        let a = mat(&[
+            &[0., 1., 0., 0., 0., 0.],
+            &[1., 0., 0., 0., 0., 0.],
+            &[1., 0., 0., 0., 0., 0.],
+            &[0., 1., 1., 0., 0., 0.],
+            &[0., 0., 1., 0., 0., 1.],
+            &[0., 0., 0., 1., 1., 0.],
+        ]);
+        let t = spanning_trees(&a);
+        assert_eq!(t.roots, vec![0, 1]);
+        assert_eq!(t.source_groups, vec![vec![0, 1]]);
+        assert!(t.unreached.is_empty());
+        assert_eq!(in_degrees(&a), vec![1., 1., 1., 2., 2., 2.]);
+        let l = laplacian(&a);
+        assert_eq!((l[(4, 4)], l[(4, 5)], l[(1, 1)]), (2.0, -1.0, 1.0));
+    }
+
+    #[test]
+    fn two_islands_have_no_spanning_tree() {
+        // {0 <-> 1} and {2 <-> 3} plus 4 hearing 2: sources {0, 1} and {2, 3}.
+        let a = mat(&[
+            &[0., 1., 0., 0., 0.],
+            &[1., 0., 0., 0., 0.],
+            &[0., 0., 0., 1., 0.],
+            &[0., 0., 1., 0., 0.],
+            &[0., 0., 1., 0., 0.],
+        ]);
+        let t = spanning_trees(&a);
+        assert!(t.roots.is_empty());
+        assert_eq!(t.source_groups, vec![vec![0, 1], vec![2, 3]]);
+        // Ship 2 reaches three ships (2, 3, 4), more than ship 0's two.
+        assert_eq!(t.best_root, 2);
+        assert_eq!(t.unreached, vec![0, 1]);
+    }
+
+    #[test]
+    fn chain_is_reached_only_downstream() {
+        // 1 -> 2 -> 3 (ship i + 1 hears ship i).
+        let a = mat(&[&[0., 0., 0.], &[1., 0., 0.], &[0., 1., 0.]]);
+        assert_eq!(reached_from(&a, &[1]), vec![false, true, true]);
+        assert_eq!(reached_from(&a, &[0]), vec![true, true, true]);
+        assert_eq!(spanning_trees(&a).roots, vec![0]);
+    }
+}
