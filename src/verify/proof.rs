@@ -277,12 +277,12 @@ fn identity_data(n: usize, v: &BigInt) -> Vec<BigInt> {
 
 /// Proves that the exact symmetric matrix `k` is positive definite, or says why not.
 ///
-/// The caller guarantees `k` is square and symmetric. Tries the shift `c = 0.9 * estimate`
+/// A matrix that is not exactly symmetric is never proven. Tries the shift `c = 0.9 * estimate`
 /// (a tight margin) and then `c = 0` (the plain proof); see the module doc for the theorem.
 pub fn prove_positive_definite(k: &DyadicMatrix) -> Definiteness {
     let n = k.rows;
-    debug_assert!(k.is_symmetric());
-    if n == 0 {
+    // The congruence below mirrors the lower triangle of C, which needs an exactly symmetric K.
+    if n == 0 || !k.is_symmetric() {
         return Definiteness::NotProven(Obstruction::Unproven { estimate: f64::NAN });
     }
     // Exact necessary condition: a positive diagonal.
