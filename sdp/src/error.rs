@@ -16,6 +16,8 @@ pub enum SdpError {
     ForeignVariable { what: &'static str, id: usize },
     /// A setting outside its valid range.
     Setting { name: &'static str, value: String, reason: &'static str },
+    /// A problem without unknowns or without constraints (Clarabel cannot take it).
+    EmptyProblem { unknowns: usize, constraints: usize },
     /// Clarabel refused the lowered problem (a bug in this crate if it ever happens).
     Solver(String),
     /// Writing an export file failed.
@@ -42,6 +44,10 @@ impl fmt::Display for SdpError {
                 write!(f, "{what} variable #{id} does not belong to this problem; create variables with the problem they are used in")
             }
             SdpError::Setting { name, value, reason } => write!(f, "setting `{name}` = {value}: {reason}"),
+            SdpError::EmptyProblem { unknowns, constraints } => write!(
+                f,
+                "the problem has {unknowns} unknowns and {constraints} constraint rows; add variables and constraints before solving"
+            ),
             SdpError::Solver(m) => write!(f, "Clarabel rejected the lowered problem: {m}"),
             SdpError::Io(m) => write!(f, "{m}"),
         }

@@ -11,8 +11,11 @@ use faer::Mat;
 
 /// Sparse factorisation used for Clarabel's KKT systems.
 ///
-/// Chosen by measurement (`cargo bench -p sdp --bench eq66`, 2 cores shared, release):
-/// see [`SolverSettings::default`] for the figures behind the default.
+/// Chosen by measurement (`cargo bench -p sdp --bench eq66`, release, 2 cores shared with
+/// other builds, so absolute times are pessimistic): on the eq. 66 margin problem of the
+/// Fig. 2 reduced system (N = 11, one 33 x 33 LMI and three 11 x 11) at tau = 1, faer's
+/// supernodal solver took 138 ms against 203 ms for QDLDL with chordal decomposition on, and
+/// 1215 ms against 2749 ms with it off. Default: [`KktSolver::FaerSupernodal`].
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum KktSolver {
     /// Clarabel's built-in QDLDL (simplicial LDL^T).
@@ -59,11 +62,13 @@ pub struct SolverSettings {
     pub max_iter: u32,
     /// Wall-clock limit in seconds (`f64::INFINITY` = none). Default none.
     pub time_limit: f64,
-    /// KKT factorisation. Default [`KktSolver::Qdldl`] (measured faster on these sizes; see
-    /// the crate documentation).
+    /// KKT factorisation. Default [`KktSolver::FaerSupernodal`] (measured faster, see
+    /// [`KktSolver`]).
     pub kkt: KktSolver,
-    /// Clarabel's chordal decomposition of PSD cones. Default false: the LMIs of this project
-    /// are dense blocks, decomposition only adds work.
+    /// Clarabel's chordal decomposition of PSD cones. Default true: the eq. 66 block matrix
+    /// has zero blocks (2,3), (3,2), so its 3N x 3N cone splits into smaller cliques; measured
+    /// 9-14 x faster on the Fig. 2 problem (138 ms against 1215 ms with faer). The variable
+    /// values returned are those of the original problem either way.
     pub chordal_decomposition: bool,
     /// Where the solver log goes. Default [`Verbosity::Quiet`].
     pub verbosity: Verbosity,
@@ -79,8 +84,8 @@ impl Default for SolverSettings {
             tol_infeas_rel: 1e-8,
             max_iter: 200,
             time_limit: f64::INFINITY,
-            kkt: KktSolver::Qdldl,
-            chordal_decomposition: false,
+            kkt: KktSolver::FaerSupernodal,
+            chordal_decomposition: true,
             verbosity: Verbosity::Quiet,
         }
     }
@@ -238,6 +243,9 @@ fn run(p: &Problem, settings: &SolverSettings) -> Result<(Outcome, Lowered), Sdp
     let low = lower(p);
     let assembly_time = t0.elapsed().as_secs_f64();
     let n = low.q.len();
+    if n == 0 || low.b.is_empty() {
+        return Err(SdpError::EmptyProblem { unknowns: n, constraints: low.b.len() });
+    }
     let pm = CscMatrix::<f64>::zeros((n, n));
     let mut solver = DefaultSolver::new(&pm, &low.q, &low.a, &low.b, &low.cones, settings.clarabel()).map_err(|e| SdpError::Solver(format!("{e:?}")))?;
     match settings.verbosity {

@@ -236,3 +236,8 @@ fn invalid_settings_are_errors() {
     s.tol_feas = 0.0;
     assert!(matches!(s.validate(), Err(SdpError::Setting { name: "tol_feas", .. })));
 }
+
+#[test]
+fn empty_problem_is_an_error_not_a_panic() {
+    assert!(matches!(solve(&Problem::new(), &SolverSettings::default()), Err(SdpError::EmptyProblem { .. })));
+}

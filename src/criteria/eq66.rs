@@ -35,8 +35,9 @@ pub struct Eq66Settings {
     pub tol_feas: f64,
     /// Clarabel iteration limit. Default 100.
     pub max_iter: u32,
-    /// KKT factorisation. Default QDLDL (measured faster than faer's supernodal solver at
-    /// N = 7..23; see `sdp/benches/eq66.rs` and the report of issue 3).
+    /// KKT factorisation. Default faer's supernodal LDL^T (measured 1.5-2 x faster than QDLDL
+    /// on the Fig. 2 problem; see [`sdp::KktSolver`] and `sdp/benches/eq66.rs`). Clarabel's
+    /// chordal decomposition is on (the sdp default; about 10 x faster here).
     pub kkt: KktSolver,
     /// Forward Clarabel's iteration log to stderr. Default false.
     pub verbose: bool,
@@ -44,7 +45,7 @@ pub struct Eq66Settings {
 
 impl Default for Eq66Settings {
     fn default() -> Self {
-        Eq66Settings { threshold: 1e-7, tol_gap: 1e-7, tol_feas: 1e-8, max_iter: 100, kkt: KktSolver::Qdldl, verbose: false }
+        Eq66Settings { threshold: 1e-7, tol_gap: 1e-7, tol_feas: 1e-8, max_iter: 100, kkt: KktSolver::FaerSupernodal, verbose: false }
     }
 }
 
@@ -68,6 +69,7 @@ impl Eq66Settings {
             "tol_feas": self.tol_feas,
             "max_iter": self.max_iter,
             "kkt": self.kkt.as_str(),
+            "chordal_decomposition": true,
             "normalisation": "tr P + tr Q + tr R = 1",
             "solver": "clarabel 0.11",
         })
@@ -357,6 +359,6 @@ mod tests {
         let s = Eq66Settings::default();
         let t = s.tightened();
         assert!(t.tol_gap < s.tol_gap && t.tol_feas < s.tol_feas && t.max_iter > s.max_iter);
-        assert_eq!(s.to_json()["kkt"], "qdldl");
+        assert_eq!(s.to_json()["kkt"], "faer");
     }
 }
