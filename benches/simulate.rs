@@ -1,0 +1,102 @@
+//! Benchmark: simulation of 6 ships for 200 s (target under 50 ms in release), linear and ship
+//! model, constant and random delays; and `simulate_system` on the reduced Fig. 2 system as
+//! `certify` calls it. Run with `cargo bench --bench simulate`.
+
+use std::time::Instant;
+
+use delaycert::model::scenario::{DelayProfileSpec, ModelKind, Scenario};
+use delaycert::model::{closed_loop::closed_loop, Fleet, Formulation};
+use delaycert::simulate::{simulate_fleet, simulate_system, SimSettings, SystemRunOptions};
+use faer::Mat;
+
+fn time<T>(label: &str, reps: usize, mut f: impl FnMut() -> T) {
+    let _ = f(); // warm-up
+    let mut best = f64::INFINITY;
+    let mut total = 0.0;
+    for _ in 0..reps {
+        let t0 = Instant::now();
+        std::hint::black_box(f());
+        let dt = t0.elapsed().as_secs_f64() * 1e3;
+        best = best.min(dt);
+        total += dt;
+    }
+    println!(
+        "{label:<58} best {best:8.2} ms   mean {:8.2} ms",
+        total / reps as f64
+    );
+}
+
+fn main() {
+    // Fig. 2 graph of the paper (six ships), gains of Case II.
+    let a = [
+        [0., 1., 0., 0., 0., 0.],
+        [1., 0., 0., 0., 0., 0.],
+        [1., 0., 0., 0., 0., 0.],
+        [0., 1., 1., 0., 0., 0.],
+        [0., 0., 1., 0., 0., 1.],
+        [0., 0., 0., 1., 1., 0.],
+    ];
+    let fleet = Fleet::from_adjacency(Mat::from_fn(6, 6, |i, j| a[i][j]), 0.73, 1.02, vec![0.8; 6])
+        .expect("Fig. 2 fleet");
+    let sc = Scenario {
+        duration: 200.0,
+        ..Default::default()
+    };
+    let base = SimSettings {
+        delay: 1.2,
+        ..Default::default()
+    };
+    time("6 ships, 200 s, linear, constant delay 1.2 s", 20, || {
+        simulate_fleet(&fleet, &sc, &base).unwrap()
+    });
+    let ship = SimSettings {
+        model: Some(ModelKind::Ship),
+        ..base.clone()
+    };
+    time("6 ships, 200 s, ship, constant delay 1.2 s", 20, || {
+        simulate_fleet(&fleet, &sc, &ship).unwrap()
+    });
+    let rnd = SimSettings {
+        profile: Some(DelayProfileSpec::PerLink {
+            low: 0.7,
+            high: 1.2,
+            period: Some(1.0),
+        }),
+        ..ship.clone()
+    };
+    time(
+        "6 ships, 200 s, ship, per-link random delay 0.7-1.2 s",
+        20,
+        || simulate_fleet(&fleet, &sc, &rnd).unwrap(),
+    );
+    let rec = SimSettings {
+        record: true,
+        ..base.clone()
+    };
+    time(
+        "6 ships, 200 s, linear, recording the time series",
+        20,
+        || simulate_fleet(&fleet, &sc, &rec).unwrap(),
+    );
+    let sys = closed_loop(&fleet, Formulation::Reduced);
+    time(
+        "simulate_system, Fig. 2 reduced (N = 11), tau = 1.77 s, auto",
+        5,
+        || simulate_system(&sys, 1.77, &SystemRunOptions::default()).unwrap(),
+    );
+    time(
+        "simulate_system, Fig. 2 reduced, tau = 2.678 s (1.05 tau*)",
+        5,
+        || {
+            simulate_system(
+                &sys,
+                2.678,
+                &SystemRunOptions {
+                    expected_rate: Some(0.01),
+                    ..Default::default()
+                },
+            )
+            .unwrap()
+        },
+    );
+}
