@@ -122,7 +122,7 @@ pub fn parse(
         .iter()
         .map(|b| format!("{b:02x}"))
         .collect::<String>();
-    let raw: RawFile = serde_json::from_slice(bytes).map_err(|e| json_error(path, &e))?;
+    let Obj(raw): Obj<RawFile> = serde_json::from_slice(bytes).map_err(|e| json_error(path, &e))?;
     let name = match &raw.name {
         None => std::path::Path::new(path)
             .file_stem()
@@ -137,7 +137,7 @@ pub fn parse(
         .transpose()?;
     let required_delay = delay_required(path, raw.delay.as_ref())?;
 
-    if let Some(system) = raw.system {
+    if let Some(Obj(system)) = raw.system {
         for (present, field) in [
             (raw.graph.is_some(), "graph"),
             (raw.controller.is_some(), "controller"),
@@ -172,7 +172,7 @@ pub fn parse(
         ));
     }
 
-    let Some(graph) = raw.graph else {
+    let Some(Obj(graph)) = raw.graph else {
         return Err(ModelError::invalid(
             path,
             "graph",
@@ -207,7 +207,7 @@ pub fn parse(
     let (eta1, eta2, pinning) = controller_gains(path, controller, n)?;
     let (offsets, formation) = match raw.formation {
         None => (None, FormationSource::None),
-        Some(f) => formation_section(path, f, &names, options)?,
+        Some(Obj(f)) => formation_section(path, f, &names, options)?,
     };
     let scenario = scenario(path, raw.scenario.as_ref(), n)?;
     let fields = FleetFields::file(path, form.as_str());
@@ -264,17 +264,17 @@ struct RawFile {
     #[serde(default)]
     ships: Option<Value>,
     #[serde(default)]
-    graph: Option<RawGraph>,
+    graph: Option<Obj<RawGraph>>,
     #[serde(default)]
     controller: Option<Value>,
     #[serde(default)]
-    formation: Option<RawFormation>,
+    formation: Option<Obj<RawFormation>>,
     #[serde(default)]
     delay: Option<Value>,
     #[serde(default)]
     scenario: Option<Value>,
     #[serde(default)]
-    system: Option<RawSystem>,
+    system: Option<Obj<RawSystem>>,
 }
 
 #[derive(Deserialize)]
@@ -294,7 +294,7 @@ struct RawFormation {
     #[serde(default)]
     offsets: Option<Value>,
     #[serde(default)]
-    spacing: Option<RawSpacing>,
+    spacing: Option<Obj<RawSpacing>>,
 }
 
 #[derive(Deserialize)]
@@ -314,6 +314,49 @@ struct RawSystem {
     E: Option<Vec<Vec<f64>>>,
     #[serde(default, deserialize_with = "f_rows")]
     F: Option<Vec<Vec<f64>>>,
+}
+
+/// A section that must be a JSON object. Derived struct deserializers also accept arrays
+/// (fields by position); this wrapper accepts only maps, so `"graph": [...]` is an error.
+struct Obj<T>(T);
+
+/// What an [`Obj`] section is called in messages.
+trait Section {
+    /// `expected ...` text of the type error.
+    const WHAT: &'static str;
+}
+
+impl Section for RawFile {
+    const WHAT: &'static str =
+        "a JSON object (the topology file: `graph`, `controller`, ... or `system`)";
+}
+impl Section for RawGraph {
+    const WHAT: &'static str = "an object `graph` with one of `adjacency`, `laplacian`, `edges`";
+}
+impl Section for RawFormation {
+    const WHAT: &'static str = "an object `formation` with `offsets` or `spacing`";
+}
+impl Section for RawSpacing {
+    const WHAT: &'static str = "an object `formation.spacing` with `x` and `y`";
+}
+impl Section for RawSystem {
+    const WHAT: &'static str = "an object `system` with `E` and `F`";
+}
+
+impl<'de, T: Deserialize<'de> + Section> Deserialize<'de> for Obj<T> {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct V<T>(std::marker::PhantomData<T>);
+        impl<'de, T: Deserialize<'de> + Section> serde::de::Visitor<'de> for V<T> {
+            type Value = T;
+            fn expecting(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+                f.write_str(T::WHAT)
+            }
+            fn visit_map<A: serde::de::MapAccess<'de>>(self, map: A) -> Result<T, A::Error> {
+                T::deserialize(serde::de::value::MapAccessDeserializer::new(map))
+            }
+        }
+        d.deserialize_map(V(std::marker::PhantomData)).map(Obj)
+    }
 }
 
 /// Deserializes a matrix, prefixing a type error with the field it belongs to.
@@ -926,7 +969,7 @@ fn formation_section(
             }
             Ok((Some(out), FormationSource::Offsets))
         }
-        (None, Some(s)) => {
+        (None, Some(Obj(s))) => {
             let mut fits = Vec::new();
             for (axis, k) in [("x", s.x), ("y", s.y)] {
                 let field = format!("formation.spacing.{axis}");

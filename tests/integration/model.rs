@@ -309,6 +309,16 @@ fn bad_inputs() -> Vec<Bad> {
             "{\n  \"graph\": {\"adjacency\": [[0, 1], [1, 0]],\n  \"controller\": {}}\n}".into(),
             &["line 3", "unknown field `controller`", "`adjacency`"],
         ),
+        b(
+            "top-level-array",
+            "[1, 2]".into(),
+            &["line 1", "expected a JSON object (the topology file"],
+        ),
+        b(
+            "graph-not-object",
+            fleet_json("[1]", CTL, ""),
+            &["expected an object `graph`"],
+        ),
         b("empty", String::new(), &["line 1", "not valid JSON"]),
         b(
             "top-level-unknown",
@@ -609,7 +619,9 @@ fn every_bad_input_exits_2_naming_the_problem() {
             );
         }
         assert!(
-            !r.stderr.contains("panicked") && !r.stderr.contains("Invalid {"),
+            !r.stderr.contains("panicked")
+                && !r.stderr.contains("Invalid {")
+                && !r.stderr.contains("Raw"),
             "{}: {}",
             bad.name,
             r.stderr
