@@ -195,6 +195,8 @@ fn text(
     let _ = writeln!(o, "  E, F         {0} x {0} each", sys.dim());
     let verdict = if summary.delay_free_stable {
         "Hurwitz: stable without delay"
+    } else if sys.formulation == Formulation::Paper {
+        "NOT Hurwitz: eigenvalue 0 from the free translation of the formation (see note)"
     } else {
         "NOT Hurwitz: not stable even without delay"
     };
