@@ -241,3 +241,27 @@ fn invalid_settings_are_errors() {
 fn empty_problem_is_an_error_not_a_panic() {
     assert!(matches!(solve(&Problem::new(), &SolverSettings::default()), Err(SdpError::EmptyProblem { .. })));
 }
+
+/// Cones of side >= 4 go through Clarabel's BLAS/LAPACK path (sides 1-3 use closed forms):
+/// a 6 x 6 Lyapunov LMI exercises the faer-backed routines end to end.
+#[test]
+fn lyapunov_6x6_goes_through_the_blas_backend_and_residuals_hold() {
+    // Upper triangular, eigenvalues -0.3 .. -1.8, coupled above the diagonal.
+    let a = Mat::from_fn(6, 6, |i, j| if i == j { -0.3 * (i + 1) as f64 } else if j > i { 0.7 / (j - i) as f64 } else { 0.0 });
+    let (p, x, lmi) = lyapunov(&a);
+    match strictly_feasible(&p, &StrictSettings::default()).unwrap() {
+        StrictOutcome::Feasible { margin, solution } => {
+            let pv = solution.value(x);
+            let direct = a.transpose() * &pv + &pv * &a;
+            assert!((&direct - &solution.eval_block(&lmi)).norm_max() < 1e-12);
+            assert!(eigvals(&pv)[0] >= margin * (1.0 - 1e-4));
+            assert!(*eigvals(&direct).last().unwrap() <= -margin * (1.0 - 1e-4));
+        }
+        other => panic!("{other:?}"),
+    }
+    // The same A shifted to have eigenvalue +0.1 somewhere is not certified.
+    let mut b = a.clone();
+    b[(5, 5)] = 0.1;
+    let (p, _, _) = lyapunov(&b);
+    assert!(matches!(strictly_feasible(&p, &StrictSettings::default()).unwrap(), StrictOutcome::NotStrictlyFeasible { .. }));
+}

@@ -71,3 +71,6 @@ pub(crate) fn unsupported(routine: &str, what: String) -> ! {
     );
     std::process::abort()
 }
+
+#[cfg(test)]
+mod tests;
