@@ -14,7 +14,7 @@ use std::f64::consts::PI;
 use num_complex::Complex64 as C64;
 use serde_json::{json, Value};
 
-use super::linalg::{eig_real, fro};
+use super::linalg::{eig_real, fro, to_complex};
 use super::{kronecker, modal, roots, SpectralError};
 use crate::model::{DelaySystem, Fleet};
 
@@ -225,8 +225,10 @@ pub fn delay_margin(
         if let DelayMargin::Finite(t) = a.delay_margin {
             let below = t * (1.0 - settings.confirm_offset);
             let above = t * (1.0 + settings.confirm_offset);
-            let rb = roots::rightmost_roots(sys, below, 1)?;
-            let ra = roots::rightmost_roots(sys, above, 1)?;
+            let w = a.crossing_frequency;
+            let (e, f) = (to_complex(&sys.e), to_complex(&sys.f));
+            let rb = roots::rightmost_roots_resolving(&e, &f, below, 1, w)?;
+            let ra = roots::rightmost_roots_resolving(&e, &f, above, 1, w)?;
             confirm(
                 &mut a,
                 rb.first().map(|s| s.re),
@@ -258,7 +260,7 @@ pub fn fleet_delay_margin(
         if let DelayMargin::Finite(t) = a.delay_margin {
             let below = t * (1.0 - settings.confirm_offset);
             let above = t * (1.0 + settings.confirm_offset);
-            let (rb, ra) = m.confirm_critical(t, below, above)?;
+            let (rb, ra) = m.confirm_critical(t, below, above, a.crossing_frequency)?;
             confirm(&mut a, Some(rb), Some(ra), t)?;
         }
     }

@@ -244,6 +244,7 @@ impl ModalSystem {
         tau: f64,
         below: f64,
         above: f64,
+        omega: Option<f64>,
     ) -> Result<(f64, f64), SpectralError> {
         let mut best: Option<(&Mode, f64)> = None;
         for m in &self.modes {
@@ -270,8 +271,13 @@ impl ModalSystem {
         e[(1, 1)] = -c;
         let mut f = Mat::<C64>::zeros(2, 2);
         f[(1, 0)] = -k;
-        let rb = roots::rightmost_roots_complex(&e, &f, below, 1)?;
-        let ra = roots::rightmost_roots_complex(&e, &f, above, 1)?;
-        Ok((rb[0].re, ra[0].re))
+        let rb = roots::rightmost_roots_resolving(&e, &f, below, 1, omega)?;
+        let ra = roots::rightmost_roots_resolving(&e, &f, above, 1, omega)?;
+        match (rb.first(), ra.first()) {
+            (Some(b), Some(a)) => Ok((b.re, a.re)),
+            _ => Err(SpectralError::Inconsistent(format!(
+                "no characteristic root of the critical mode could be confirmed near tau = {tau}"
+            ))),
+        }
     }
 }

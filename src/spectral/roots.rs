@@ -59,6 +59,19 @@ pub fn rightmost_roots_complex(
     tau: f64,
     count: usize,
 ) -> Result<Vec<C64>, SpectralError> {
+    rightmost_roots_resolving(e, f, tau, count, None)
+}
+
+/// As [`rightmost_roots_complex`]; with `omega` given, the discretisation is sized to resolve
+/// roots of modulus about `omega` (the crossing frequency, when confirming a margin) instead
+/// of the a-priori bound `||E|| + ||F||` on right-half-plane roots.
+pub(crate) fn rightmost_roots_resolving(
+    e: &Mat<C64>,
+    f: &Mat<C64>,
+    tau: f64,
+    count: usize,
+    omega: Option<f64>,
+) -> Result<Vec<C64>, SpectralError> {
     if !(tau.is_finite() && tau >= 0.0) {
         return Err(SpectralError::InvalidArgument(format!(
             "delay {tau} must be a finite number of seconds >= 0"
@@ -77,7 +90,10 @@ pub fn rightmost_roots_complex(
         return Ok(r);
     }
     let rho = fro_c(e) + fro_c(f);
-    let m = points(tau, rho);
+    let m = match omega {
+        Some(w) => ((16.0 + 3.0 * tau * w).ceil() as usize).clamp(16, 60),
+        None => points(tau, rho),
+    };
     if n * (m + 1) > 4000 {
         return Err(SpectralError::TooLarge(format!(
             "the spectral discretisation would have {} states (N = {n}, M = {m}); limit 4000",
