@@ -11,18 +11,28 @@
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, SupportedConeT};
 use faer::Mat;
-use sdp::{BlockMatrix, KktSolver, MatExpr, Problem, Sense, SolverSettings, StrictOutcome, StrictSettings};
+use sdp::{
+    BlockMatrix, KktSolver, MatExpr, Problem, Sense, SolverSettings, StrictOutcome, StrictSettings,
+};
 use std::time::Instant;
 
 fn lcg(s: &mut u64) -> f64 {
-    *s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+    *s = s
+        .wrapping_mul(6364136223846793005)
+        .wrapping_add(1442695040888963407);
     (*s >> 11) as f64 / (1u64 << 53) as f64
 }
 
 /// Reduced (pinned) closed loop of math.md section 3 for adjacency `a`.
 fn formation(a: &Mat<f64>, eta1: f64, eta2: f64, b: f64) -> (Mat<f64>, Mat<f64>) {
     let n = a.nrows();
-    let l = Mat::from_fn(n, n, |i, j| if i == j { (0..n).map(|k| a[(i, k)]).sum() } else { -a[(i, j)] });
+    let l = Mat::from_fn(n, n, |i, j| {
+        if i == j {
+            (0..n).map(|k| a[(i, k)]).sum()
+        } else {
+            -a[(i, j)]
+        }
+    });
     let big = 2 * n - 1;
     let mut e = Mat::zeros(big, big);
     let mut f = Mat::zeros(big, big);
@@ -57,7 +67,14 @@ fn random_graph(n: usize, seed: u64) -> Mat<f64> {
     })
 }
 
-fn m_dense(e: &Mat<f64>, f: &Mat<f64>, tau: f64, p: &Mat<f64>, q: &Mat<f64>, r: &Mat<f64>) -> Mat<f64> {
+fn m_dense(
+    e: &Mat<f64>,
+    f: &Mat<f64>,
+    tau: f64,
+    p: &Mat<f64>,
+    q: &Mat<f64>,
+    r: &Mat<f64>,
+) -> Mat<f64> {
     let n = e.nrows();
     let ef = e + f;
     let n1 = ef.transpose() * p + p * &ef + (e.transpose() * r * e) * faer::Scale(tau) + q;
@@ -66,7 +83,9 @@ fn m_dense(e: &Mat<f64>, f: &Mat<f64>, tau: f64, p: &Mat<f64>, q: &Mat<f64>, r: 
     let m22 = r * faer::Scale(-1.0 / tau);
     let m33 = (f.transpose() * r * f) * faer::Scale(tau) - q;
     let mut m = Mat::zeros(3 * n, 3 * n);
-    let mut put = |bi: usize, bj: usize, b: &Mat<f64>| m.as_mut().submatrix_mut(bi * n, bj * n, n, n).copy_from(b);
+    let mut put = |bi: usize, bj: usize, b: &Mat<f64>| {
+        m.as_mut().submatrix_mut(bi * n, bj * n, n, n).copy_from(b)
+    };
     put(0, 0, &n1);
     put(0, 1, &m12);
     put(1, 0, &m12.transpose().to_owned());
@@ -83,18 +102,36 @@ fn layer_problem(e: &Mat<f64>, f: &Mat<f64>, tau: f64) -> Problem {
     let mut prob = Problem::new();
     let (p, q, r) = (prob.sym_var(n), prob.sym_var(n), prob.sym_var(n));
     let ef = e + f;
-    let (et, ft, eft) = (e.transpose().to_owned(), f.transpose().to_owned(), ef.transpose().to_owned());
+    let (et, ft, eft) = (
+        e.transpose().to_owned(),
+        f.transpose().to_owned(),
+        ef.transpose().to_owned(),
+    );
     let var = MatExpr::var;
     let z = || MatExpr::zeros(n, n);
-    let n1 = var(p).left_mul(&eft) + var(p).right_mul(&ef) + tau * MatExpr::congruence(r, e) + var(q);
+    let n1 =
+        var(p).left_mul(&eft) + var(p).right_mul(&ef) + tau * MatExpr::congruence(r, e) + var(q);
     let m = BlockMatrix::new(vec![
-        vec![n1, var(p).right_mul(f), tau * var(r).left_mul(&et).right_mul(f)],
+        vec![
+            n1,
+            var(p).right_mul(f),
+            tau * var(r).left_mul(&et).right_mul(f),
+        ],
         vec![var(p).left_mul(&ft), (-1.0 / tau) * var(r), z()],
-        vec![tau * var(r).left_mul(&ft).right_mul(e), z(), tau * MatExpr::congruence(r, f) - var(q)],
+        vec![
+            tau * var(r).left_mul(&ft).right_mul(e),
+            z(),
+            tau * MatExpr::congruence(r, f) - var(q),
+        ],
     ])
     .unwrap();
     for v in [p, q, r] {
-        prob.add_lmi("v", BlockMatrix::single(var(v)).unwrap(), Sense::PositiveDefinite).unwrap();
+        prob.add_lmi(
+            "v",
+            BlockMatrix::single(var(v)).unwrap(),
+            Sense::PositiveDefinite,
+        )
+        .unwrap();
     }
     prob.add_lmi("M", m, Sense::NegativeDefinite).unwrap();
     prob.add_trace_normalisation(&[p, q, r], 1.0).unwrap();
@@ -107,7 +144,11 @@ fn svec_push(col: &mut Vec<(usize, f64)>, off: usize, s: &Mat<f64>, sign: f64) {
         for i in 0..=j {
             let v = s[(i, j)];
             if v != 0.0 {
-                let sc = if i == j { 1.0 } else { std::f64::consts::SQRT_2 };
+                let sc = if i == j {
+                    1.0
+                } else {
+                    std::f64::consts::SQRT_2
+                };
                 col.push((off + j * (j + 1) / 2 + i, sign * v * sc));
             }
         }
@@ -116,7 +157,11 @@ fn svec_push(col: &mut Vec<(usize, f64)>, off: usize, s: &Mat<f64>, sign: f64) {
 
 /// The same problem built by hand for Clarabel: unknowns (P, Q, R upper entries, t); rows:
 /// trace = 1, t <= 1, P - tI, Q - tI, R - tI, -M - tI (PSD triangle cones).
-fn hand_built(e: &Mat<f64>, f: &Mat<f64>, tau: f64) -> (CscMatrix<f64>, Vec<f64>, Vec<f64>, Vec<SupportedConeT<f64>>) {
+fn hand_built(
+    e: &Mat<f64>,
+    f: &Mat<f64>,
+    tau: f64,
+) -> (CscMatrix<f64>, Vec<f64>, Vec<f64>, Vec<SupportedConeT<f64>>) {
     let n = e.nrows();
     let sv = n * (n + 1) / 2;
     let big = 3 * n;
@@ -191,8 +236,20 @@ fn hand_built(e: &Mat<f64>, f: &Mat<f64>, tau: f64) -> (CscMatrix<f64>, Vec<f64>
 
 fn settings(kkt: KktSolver, chordal: bool) -> StrictSettings {
     // The eq. 66 defaults of delaycert (Eq66Settings::default()).
-    let solver = SolverSettings { tol_gap_abs: 1e-7, tol_gap_rel: 1e-7, tol_feas: 1e-8, max_iter: 100, kkt, chordal_decomposition: chordal, ..SolverSettings::default() };
-    StrictSettings { solver, threshold: 1e-7, margin_cap: 1.0 }
+    let solver = SolverSettings {
+        tol_gap_abs: 1e-7,
+        tol_gap_rel: 1e-7,
+        tol_feas: 1e-8,
+        max_iter: 100,
+        kkt,
+        chordal_decomposition: chordal,
+        ..SolverSettings::default()
+    };
+    StrictSettings {
+        solver,
+        threshold: 1e-7,
+        margin_cap: 1.0,
+    }
 }
 
 fn median(mut v: Vec<f64>) -> f64 {
@@ -204,7 +261,14 @@ fn median(mut v: Vec<f64>) -> f64 {
 }
 
 /// (assembly ms, layer total ms, layer clarabel ms, direct ms, hand assembly ms, t_layer, t_direct, iters)
-fn measure(e: &Mat<f64>, f: &Mat<f64>, tau: f64, kkt: KktSolver, chordal: bool, reps: usize) -> [f64; 8] {
+fn measure(
+    e: &Mat<f64>,
+    f: &Mat<f64>,
+    tau: f64,
+    kkt: KktSolver,
+    chordal: bool,
+    reps: usize,
+) -> [f64; 8] {
     let st = settings(kkt, chordal);
     let (mut asm, mut tot, mut cl, mut dir, mut hand) = (vec![], vec![], vec![], vec![], vec![]);
     let (mut t_layer, mut t_direct, mut iters) = (f64::NAN, f64::NAN, 0.0);
@@ -220,21 +284,43 @@ fn measure(e: &Mat<f64>, f: &Mat<f64>, tau: f64, kkt: KktSolver, chordal: bool, 
                 cl.push(solution.info.solve_time * 1e3);
                 iters = solution.info.iterations as f64;
             }
-            StrictOutcome::NotStrictlyFeasible { margin, .. } => t_layer = margin.unwrap_or(f64::NAN),
+            StrictOutcome::NotStrictlyFeasible { margin, .. } => {
+                t_layer = margin.unwrap_or(f64::NAN)
+            }
             StrictOutcome::Inconclusive { detail, .. } => eprintln!("inconclusive: {detail}"),
         }
         let t1 = Instant::now();
         let (a, b, q, cones) = hand_built(e, f, tau);
         hand.push(t1.elapsed().as_secs_f64() * 1e3);
         let nv = q.len();
-        let cs = DefaultSettings { verbose: false, tol_gap_abs: 1e-7, tol_gap_rel: 1e-7, tol_feas: 1e-8, max_iter: 100, direct_solve_method: kkt.as_str().into(), chordal_decomposition_enable: chordal, max_threads: 1, ..DefaultSettings::default() };
+        let cs = DefaultSettings {
+            verbose: false,
+            tol_gap_abs: 1e-7,
+            tol_gap_rel: 1e-7,
+            tol_feas: 1e-8,
+            max_iter: 100,
+            direct_solve_method: kkt.as_str().into(),
+            chordal_decomposition_enable: chordal,
+            max_threads: 1,
+            ..DefaultSettings::default()
+        };
         let t2 = Instant::now();
-        let mut solver = DefaultSolver::new(&CscMatrix::zeros((nv, nv)), &q, &a, &b, &cones, cs).unwrap();
+        let mut solver =
+            DefaultSolver::new(&CscMatrix::zeros((nv, nv)), &q, &a, &b, &cones, cs).unwrap();
         solver.solve();
         dir.push(t2.elapsed().as_secs_f64() * 1e3);
         t_direct = solver.solution.x[nv - 1];
     }
-    [median(asm), median(tot), median(cl), median(dir), median(hand), t_layer, t_direct, iters]
+    [
+        median(asm),
+        median(tot),
+        median(cl),
+        median(dir),
+        median(hand),
+        t_layer,
+        t_direct,
+        iters,
+    ]
 }
 
 fn main() {
@@ -243,20 +329,39 @@ fn main() {
     let args: Vec<String> = std::env::args().collect();
     let quick = args.iter().any(|a| a == "quick");
     let reps = 3;
-    let configs = [(KktSolver::Qdldl, true), (KktSolver::FaerSupernodal, true), (KktSolver::Qdldl, false), (KktSolver::FaerSupernodal, false)];
+    let configs = [
+        (KktSolver::Qdldl, true),
+        (KktSolver::FaerSupernodal, true),
+        (KktSolver::Qdldl, false),
+        (KktSolver::FaerSupernodal, false),
+    ];
     if !quick {
-    println!("eq. 66 margin problem, tau = 0.5, medians of {reps} runs (ms)");
-    println!("{:>3} {:>6} {:>7} | {:>9} {:>10} {:>10} {:>10} {:>9} | {:>9} | {:>12} {:>12} {:>5}", "N", "kkt", "chordal", "assembly", "layer tot", "clarabel", "direct", "overhead", "hand asm", "t layer", "t direct", "iters");
-    for (ships, seed) in [(4usize, 1u64), (6, 2), (10, 3), (12, 4)] {
-        let a = random_graph(ships, seed);
-        let (e, f) = formation(&a, 0.73, 1.02, 0.8);
-        for (kkt, chordal) in configs {
-            if ships >= 10 && !chordal {
-                continue; // minutes per solve without chordal decomposition (see the report)
-            }
-            let r = measure(&e, &f, 0.5, kkt, chordal, reps);
-            let overhead = (r[1] - r[3]) / r[3] * 100.0;
-            println!(
+        println!("eq. 66 margin problem, tau = 0.5, medians of {reps} runs (ms)");
+        println!(
+            "{:>3} {:>6} {:>7} | {:>9} {:>10} {:>10} {:>10} {:>9} | {:>9} | {:>12} {:>12} {:>5}",
+            "N",
+            "kkt",
+            "chordal",
+            "assembly",
+            "layer tot",
+            "clarabel",
+            "direct",
+            "overhead",
+            "hand asm",
+            "t layer",
+            "t direct",
+            "iters"
+        );
+        for (ships, seed) in [(4usize, 1u64), (6, 2), (10, 3), (12, 4)] {
+            let a = random_graph(ships, seed);
+            let (e, f) = formation(&a, 0.73, 1.02, 0.8);
+            for (kkt, chordal) in configs {
+                if ships >= 10 && !chordal {
+                    continue; // minutes per solve without chordal decomposition (see the report)
+                }
+                let r = measure(&e, &f, 0.5, kkt, chordal, reps);
+                let overhead = (r[1] - r[3]) / r[3] * 100.0;
+                println!(
                 "{:>3} {:>6} {:>7} | {:>9.3} {:>10.3} {:>10.3} {:>10.3} {:>8.1}% | {:>9.3} | {:>12.5e} {:>12.5e} {:>5}",
                 e.nrows(),
                 kkt.as_str(),
@@ -271,11 +376,18 @@ fn main() {
                 r[6],
                 r[7]
             );
+            }
         }
     }
-    }
     let fig2 = Mat::from_fn(6, 6, |i, j| {
-        let a = [[0., 1., 0., 0., 0., 0.], [1., 0., 0., 0., 0., 0.], [1., 0., 0., 0., 0., 0.], [0., 1., 1., 0., 0., 0.], [0., 0., 1., 0., 0., 1.], [0., 0., 0., 1., 1., 0.]];
+        let a = [
+            [0., 1., 0., 0., 0., 0.],
+            [1., 0., 0., 0., 0., 0.],
+            [1., 0., 0., 0., 0., 0.],
+            [0., 1., 1., 0., 0., 0.],
+            [0., 0., 1., 0., 0., 1.],
+            [0., 0., 0., 1., 1., 0.],
+        ];
         a[i][j]
     });
     let (e, f) = formation(&fig2, 0.73, 1.02, 0.8);

@@ -7,7 +7,12 @@ use std::fmt;
 #[derive(Clone, Debug, PartialEq)]
 pub enum SdpError {
     /// A block matrix whose blocks do not tile: block `(row, col)` has the wrong shape.
-    BlockShape { row: usize, col: usize, expected: (usize, usize), found: (usize, usize) },
+    BlockShape {
+        row: usize,
+        col: usize,
+        expected: (usize, usize),
+        found: (usize, usize),
+    },
     /// An LMI block matrix that is not symmetric: block `(row, col)` is not the transpose of
     /// block `(col, row)` (or a diagonal block is not symmetric). `defect` is the largest
     /// entry of `S - S^T` at a random point, relative to the largest entry of S.
@@ -15,7 +20,11 @@ pub enum SdpError {
     /// A variable used in a constraint or objective that belongs to another problem.
     ForeignVariable { what: &'static str, id: usize },
     /// A setting outside its valid range.
-    Setting { name: &'static str, value: String, reason: &'static str },
+    Setting {
+        name: &'static str,
+        value: String,
+        reason: &'static str,
+    },
     /// A problem without unknowns or without constraints (Clarabel cannot take it).
     EmptyProblem { unknowns: usize, constraints: usize },
     /// Clarabel refused the lowered problem (a bug in this crate if it ever happens).

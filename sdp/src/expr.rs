@@ -34,7 +34,12 @@ pub struct ScalarVar {
 #[derive(Clone, Debug)]
 pub(crate) enum Term {
     /// `coef * L X R`; `None` stands for the identity.
-    Var { coef: f64, left: Option<Mat<f64>>, var: SymVar, right: Option<Mat<f64>> },
+    Var {
+        coef: f64,
+        left: Option<Mat<f64>>,
+        var: SymVar,
+        right: Option<Mat<f64>>,
+    },
     /// `s * C`.
     Scalar { var: ScalarVar, mat: Mat<f64> },
 }
@@ -60,27 +65,57 @@ fn mul_opt(a: Option<&Mat<f64>>, b: Option<&Mat<f64>>) -> Option<Mat<f64>> {
 impl MatExpr {
     /// The variable X itself (`n x n`).
     pub fn var(x: SymVar) -> MatExpr {
-        MatExpr { rows: x.n, cols: x.n, terms: vec![Term::Var { coef: 1.0, left: None, var: x, right: None }], constant: None }
+        MatExpr {
+            rows: x.n,
+            cols: x.n,
+            terms: vec![Term::Var {
+                coef: 1.0,
+                left: None,
+                var: x,
+                right: None,
+            }],
+            constant: None,
+        }
     }
 
     /// `s * C` for a scalar variable s and a constant matrix C.
     pub fn scalar_times(s: ScalarVar, c: &Mat<f64>) -> MatExpr {
-        MatExpr { rows: c.nrows(), cols: c.ncols(), terms: vec![Term::Scalar { var: s, mat: c.clone() }], constant: None }
+        MatExpr {
+            rows: c.nrows(),
+            cols: c.ncols(),
+            terms: vec![Term::Scalar {
+                var: s,
+                mat: c.clone(),
+            }],
+            constant: None,
+        }
     }
 
     /// A constant matrix.
     pub fn constant(c: &Mat<f64>) -> MatExpr {
-        MatExpr { rows: c.nrows(), cols: c.ncols(), terms: vec![], constant: Some(c.clone()) }
+        MatExpr {
+            rows: c.nrows(),
+            cols: c.ncols(),
+            terms: vec![],
+            constant: Some(c.clone()),
+        }
     }
 
     /// The `rows x cols` zero matrix.
     pub fn zeros(rows: usize, cols: usize) -> MatExpr {
-        MatExpr { rows, cols, terms: vec![], constant: None }
+        MatExpr {
+            rows,
+            cols,
+            terms: vec![],
+            constant: None,
+        }
     }
 
     /// `A^T X A` for a symmetric variable X (a congruence; symmetric by construction).
     pub fn congruence(x: SymVar, a: &Mat<f64>) -> MatExpr {
-        MatExpr::var(x).left_mul(&a.transpose().to_owned()).right_mul(a)
+        MatExpr::var(x)
+            .left_mul(&a.transpose().to_owned())
+            .right_mul(a)
     }
 
     /// Shape `(rows, cols)`.
@@ -93,7 +128,15 @@ impl MatExpr {
     /// # Panics
     /// If `A.ncols() != self.rows` (a programming error).
     pub fn left_mul(mut self, a: &Mat<f64>) -> MatExpr {
-        assert_eq!(a.ncols(), self.rows, "left_mul: A is {}x{}, expression is {}x{}", a.nrows(), a.ncols(), self.rows, self.cols);
+        assert_eq!(
+            a.ncols(),
+            self.rows,
+            "left_mul: A is {}x{}, expression is {}x{}",
+            a.nrows(),
+            a.ncols(),
+            self.rows,
+            self.cols
+        );
         for t in &mut self.terms {
             match t {
                 Term::Var { left, .. } => *left = mul_opt(Some(a), left.as_ref()),
@@ -110,7 +153,15 @@ impl MatExpr {
     /// # Panics
     /// If `B.nrows() != self.cols` (a programming error).
     pub fn right_mul(mut self, b: &Mat<f64>) -> MatExpr {
-        assert_eq!(b.nrows(), self.cols, "right_mul: expression is {}x{}, B is {}x{}", self.rows, self.cols, b.nrows(), b.ncols());
+        assert_eq!(
+            b.nrows(),
+            self.cols,
+            "right_mul: expression is {}x{}, B is {}x{}",
+            self.rows,
+            self.cols,
+            b.nrows(),
+            b.ncols()
+        );
         for t in &mut self.terms {
             match t {
                 Term::Var { right, .. } => *right = mul_opt(right.as_ref(), Some(b)),
@@ -140,25 +191,50 @@ impl MatExpr {
             .terms
             .into_iter()
             .map(|t| match t {
-                Term::Var { coef, left, var, right } => Term::Var {
+                Term::Var {
+                    coef,
+                    left,
+                    var,
+                    right,
+                } => Term::Var {
                     coef,
                     left: right.map(|r| r.transpose().to_owned()),
                     var,
                     right: left.map(|l| l.transpose().to_owned()),
                 },
-                Term::Scalar { var, mat } => Term::Scalar { var, mat: mat.transpose().to_owned() },
+                Term::Scalar { var, mat } => Term::Scalar {
+                    var,
+                    mat: mat.transpose().to_owned(),
+                },
             })
             .collect();
-        MatExpr { rows: self.cols, cols: self.rows, terms, constant: self.constant.map(|c| c.transpose().to_owned()) }
+        MatExpr {
+            rows: self.cols,
+            cols: self.rows,
+            terms,
+            constant: self.constant.map(|c| c.transpose().to_owned()),
+        }
     }
 
     /// The value of the expression for given variable values (`sym(X)` must return an
     /// `n x n` symmetric matrix for every variable X of the expression).
-    pub fn eval(&self, sym: &dyn Fn(SymVar) -> Mat<f64>, scalar: &dyn Fn(ScalarVar) -> f64) -> Mat<f64> {
-        let mut out = self.constant.clone().unwrap_or_else(|| Mat::zeros(self.rows, self.cols));
+    pub fn eval(
+        &self,
+        sym: &dyn Fn(SymVar) -> Mat<f64>,
+        scalar: &dyn Fn(ScalarVar) -> f64,
+    ) -> Mat<f64> {
+        let mut out = self
+            .constant
+            .clone()
+            .unwrap_or_else(|| Mat::zeros(self.rows, self.cols));
         for t in &self.terms {
             match t {
-                Term::Var { coef, left, var, right } => {
+                Term::Var {
+                    coef,
+                    left,
+                    var,
+                    right,
+                } => {
                     let x = sym(*var);
                     let lx = match left {
                         Some(l) => l * &x,
@@ -182,7 +258,13 @@ impl Add for MatExpr {
     /// # Panics
     /// If the shapes differ (a programming error).
     fn add(mut self, rhs: MatExpr) -> MatExpr {
-        assert_eq!(self.shape(), rhs.shape(), "adding a {:?} expression to a {:?} one", rhs.shape(), self.shape());
+        assert_eq!(
+            self.shape(),
+            rhs.shape(),
+            "adding a {:?} expression to a {:?} one",
+            rhs.shape(),
+            self.shape()
+        );
         self.terms.extend(rhs.terms);
         self.constant = match (self.constant, rhs.constant) {
             (None, c) | (c, None) => c,
@@ -217,7 +299,11 @@ impl Mul<MatExpr> for f64 {
 #[derive(Clone, Debug)]
 pub(crate) enum ScalarTerm {
     /// `coef * tr(W X)`, `None` = identity weight.
-    Trace { coef: f64, weight: Option<Mat<f64>>, var: SymVar },
+    Trace {
+        coef: f64,
+        weight: Option<Mat<f64>>,
+        var: SymVar,
+    },
     /// `coef * s`.
     Scalar { coef: f64, var: ScalarVar },
 }
@@ -238,23 +324,50 @@ impl ScalarExpr {
     }
     /// `tr X`.
     pub fn trace(x: SymVar) -> ScalarExpr {
-        ScalarExpr { terms: vec![ScalarTerm::Trace { coef: 1.0, weight: None, var: x }], constant: 0.0 }
+        ScalarExpr {
+            terms: vec![ScalarTerm::Trace {
+                coef: 1.0,
+                weight: None,
+                var: x,
+            }],
+            constant: 0.0,
+        }
     }
     /// `tr(W X)`.
     ///
     /// # Panics
     /// If W is not `n x n` (a programming error).
     pub fn weighted_trace(w: &Mat<f64>, x: SymVar) -> ScalarExpr {
-        assert!(w.nrows() == x.n && w.ncols() == x.n, "weighted_trace: W is {}x{}, X is {}x{}", w.nrows(), w.ncols(), x.n, x.n);
-        ScalarExpr { terms: vec![ScalarTerm::Trace { coef: 1.0, weight: Some(w.clone()), var: x }], constant: 0.0 }
+        assert!(
+            w.nrows() == x.n && w.ncols() == x.n,
+            "weighted_trace: W is {}x{}, X is {}x{}",
+            w.nrows(),
+            w.ncols(),
+            x.n,
+            x.n
+        );
+        ScalarExpr {
+            terms: vec![ScalarTerm::Trace {
+                coef: 1.0,
+                weight: Some(w.clone()),
+                var: x,
+            }],
+            constant: 0.0,
+        }
     }
     /// The scalar variable s.
     pub fn scalar(s: ScalarVar) -> ScalarExpr {
-        ScalarExpr { terms: vec![ScalarTerm::Scalar { coef: 1.0, var: s }], constant: 0.0 }
+        ScalarExpr {
+            terms: vec![ScalarTerm::Scalar { coef: 1.0, var: s }],
+            constant: 0.0,
+        }
     }
     /// The constant c.
     pub fn constant(c: f64) -> ScalarExpr {
-        ScalarExpr { terms: vec![], constant: c }
+        ScalarExpr {
+            terms: vec![],
+            constant: c,
+        }
     }
     /// `c * self`.
     pub fn scale(mut self, c: f64) -> ScalarExpr {

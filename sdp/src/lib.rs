@@ -44,8 +44,8 @@ pub use error::SdpError;
 pub use expr::{MatExpr, ScalarExpr, ScalarVar, SymVar};
 pub use problem::{BlockMatrix, LmiId, Problem, Sense};
 pub use solve::{
-    solve, strictly_feasible, InconclusiveReason, InfeasibilityKind, KktSolver, Outcome, Solution, SolveInfo, SolverSettings, StrictOutcome,
-    StrictSettings, Verbosity,
+    solve, strictly_feasible, InconclusiveReason, InfeasibilityKind, KktSolver, Outcome, Solution,
+    SolveInfo, SolverSettings, StrictOutcome, StrictSettings, Verbosity,
 };
 
 /// Make sure the BLAS/LAPACK symbols are linked (see the `backend` module); a no-op with the

@@ -47,7 +47,14 @@ type Pattern = Vec<Vec<(usize, f64)>>;
 fn col_pattern(l: Option<&Mat<f64>>, n: usize) -> Pattern {
     match l {
         None => (0..n).map(|k| vec![(k, 1.0)]).collect(),
-        Some(l) => (0..l.ncols()).map(|k| (0..l.nrows()).filter(|&a| l[(a, k)] != 0.0).map(|a| (a, l[(a, k)])).collect()).collect(),
+        Some(l) => (0..l.ncols())
+            .map(|k| {
+                (0..l.nrows())
+                    .filter(|&a| l[(a, k)] != 0.0)
+                    .map(|a| (a, l[(a, k)]))
+                    .collect()
+            })
+            .collect(),
     }
 }
 
@@ -55,7 +62,14 @@ fn col_pattern(l: Option<&Mat<f64>>, n: usize) -> Pattern {
 fn row_pattern(r: Option<&Mat<f64>>, n: usize) -> Pattern {
     match r {
         None => (0..n).map(|l| vec![(l, 1.0)]).collect(),
-        Some(r) => (0..r.nrows()).map(|l| (0..r.ncols()).filter(|&b| r[(l, b)] != 0.0).map(|b| (b, r[(l, b)])).collect()).collect(),
+        Some(r) => (0..r.nrows())
+            .map(|l| {
+                (0..r.ncols())
+                    .filter(|&b| r[(l, b)] != 0.0)
+                    .map(|b| (b, r[(l, b)]))
+                    .collect()
+            })
+            .collect(),
     }
 }
 
@@ -142,24 +156,39 @@ pub fn lower(p: &Problem) -> Lowered {
     let mut cones = Vec::new();
 
     // Scalar rows: (row, expression); equalities then inequalities.
-    let scalar_row = |e: &crate::expr::ScalarExpr, row: usize, b: &mut Vec<f64>, sym_uses: &mut Vec<SymUses>, sc_uses: &mut Vec<ScalarUses>| {
+    let scalar_row = |e: &crate::expr::ScalarExpr,
+                      row: usize,
+                      b: &mut Vec<f64>,
+                      sym_uses: &mut Vec<SymUses>,
+                      sc_uses: &mut Vec<ScalarUses>| {
         b.push(e.constant);
         for t in &e.terms {
             match t {
-                ScalarTerm::Trace { coef, weight, var } => sym_uses[var.id].traces.push((row, *coef, weight.clone())),
+                ScalarTerm::Trace { coef, weight, var } => {
+                    sym_uses[var.id].traces.push((row, *coef, weight.clone()))
+                }
                 ScalarTerm::Scalar { coef, var } => sc_uses[var.id].rows.push((row, *coef)),
             }
         }
     };
     // Matrix rows (LMI or matrix equality).
-    let block_rows = |m: &crate::problem::BlockMatrix, sign: f64, row_off: usize, b: &mut Vec<f64>, sym_uses: &mut Vec<SymUses>, sc_uses: &mut Vec<ScalarUses>| {
+    let block_rows = |m: &crate::problem::BlockMatrix,
+                      sign: f64,
+                      row_off: usize,
+                      b: &mut Vec<f64>,
+                      sym_uses: &mut Vec<SymUses>,
+                      sc_uses: &mut Vec<ScalarUses>| {
         let dim = m.dim();
         b.resize(row_off + svec_len(dim), 0.0);
-        let offs: Vec<usize> = m.sizes.iter().scan(0, |acc, &s| {
-            let o = *acc;
-            *acc += s;
-            Some(o)
-        }).collect();
+        let offs: Vec<usize> = m
+            .sizes
+            .iter()
+            .scan(0, |acc, &s| {
+                let o = *acc;
+                *acc += s;
+                Some(o)
+            })
+            .collect();
         for (i, row) in m.blocks.iter().enumerate() {
             for (j, e) in row.iter().enumerate().skip(i) {
                 let (r0, c0) = (offs[i], offs[j]);
@@ -168,14 +197,20 @@ pub fn lower(p: &Problem) -> Lowered {
                         for a in 0..c.nrows() {
                             let (ga, gb) = (r0 + a, c0 + bb);
                             if ga <= gb && c[(a, bb)] != 0.0 {
-                                b[row_off + svec_index(ga, gb)] += sign * c[(a, bb)] * svec_scale(ga, gb);
+                                b[row_off + svec_index(ga, gb)] +=
+                                    sign * c[(a, bb)] * svec_scale(ga, gb);
                             }
                         }
                     }
                 }
                 for t in &e.terms {
                     match t {
-                        Term::Var { coef, left, var, right } => sym_uses[var.id].blocks.push(BlockUse {
+                        Term::Var {
+                            coef,
+                            left,
+                            var,
+                            right,
+                        } => sym_uses[var.id].blocks.push(BlockUse {
                             row_off,
                             r0,
                             c0,
@@ -183,7 +218,12 @@ pub fn lower(p: &Problem) -> Lowered {
                             lcols: col_pattern(left.as_ref(), var.n),
                             rrows: row_pattern(right.as_ref(), var.n),
                         }),
-                        Term::Scalar { var, mat } => sc_uses[var.id].blocks.push(ScalarBlockUse { row_off, r0, c0, mat: mat * faer::Scale(sign) }),
+                        Term::Scalar { var, mat } => sc_uses[var.id].blocks.push(ScalarBlockUse {
+                            row_off,
+                            r0,
+                            c0,
+                            mat: mat * faer::Scale(sign),
+                        }),
                     }
                 }
             }
@@ -213,7 +253,14 @@ pub fn lower(p: &Problem) -> Lowered {
     let mut lmi_rows = Vec::new();
     for l in &p.lmis {
         let dim = l.matrix.dim();
-        block_rows(&l.matrix, l.sense.sign(), row, &mut b, &mut sym_uses, &mut sc_uses);
+        block_rows(
+            &l.matrix,
+            l.sense.sign(),
+            row,
+            &mut b,
+            &mut sym_uses,
+            &mut sc_uses,
+        );
         if let Some(t) = l.shift {
             sc_uses[t.id].shifts.push((row, dim));
         }
@@ -226,7 +273,9 @@ pub fn lower(p: &Problem) -> Lowered {
 
     for t in &p.objective.terms {
         match t {
-            ScalarTerm::Trace { coef, weight, var } => sym_uses[var.id].obj.push((*coef, weight.clone())),
+            ScalarTerm::Trace { coef, weight, var } => {
+                sym_uses[var.id].obj.push((*coef, weight.clone()))
+            }
             ScalarTerm::Scalar { coef, var } => sc_uses[var.id].obj += coef,
         }
     }
@@ -236,7 +285,11 @@ pub fn lower(p: &Problem) -> Lowered {
     let mut colptr = Vec::with_capacity(n + 1);
     let mut rowval = Vec::new();
     let mut nzval = Vec::new();
-    let mut col = Column { acc: vec![0.0; m], mark: vec![false; m], touched: Vec::new() };
+    let mut col = Column {
+        acc: vec![0.0; m],
+        mark: vec![false; m],
+        touched: Vec::new(),
+    };
     colptr.push(0);
     for (v, uses) in sym_uses.iter().enumerate() {
         let nv = p.sym_sizes[v];
@@ -250,7 +303,10 @@ pub fn lower(p: &Problem) -> Lowered {
                             for &(bb, rb) in &u.rrows[ll] {
                                 let gb = u.c0 + bb;
                                 if ga <= gb {
-                                    col.add(u.row_off + svec_index(ga, gb), -u.coef * la * rb * svec_scale(ga, gb));
+                                    col.add(
+                                        u.row_off + svec_index(ga, gb),
+                                        -u.coef * la * rb * svec_scale(ga, gb),
+                                    );
                                 }
                             }
                         }
@@ -265,7 +321,13 @@ pub fn lower(p: &Problem) -> Lowered {
                                 0.0
                             }
                         }
-                        Some(w) => coef * if k == l { w[(k, k)] } else { w[(l, k)] + w[(k, l)] },
+                        Some(w) => {
+                            coef * if k == l {
+                                w[(k, k)]
+                            } else {
+                                w[(l, k)] + w[(k, l)]
+                            }
+                        }
                     }
                 };
                 for (r, coef, w) in &uses.traces {
@@ -287,7 +349,10 @@ pub fn lower(p: &Problem) -> Lowered {
                 for a in 0..u.mat.nrows() {
                     let (ga, gb) = (u.r0 + a, u.c0 + bb);
                     if ga <= gb && u.mat[(a, bb)] != 0.0 {
-                        col.add(u.row_off + svec_index(ga, gb), -u.mat[(a, bb)] * svec_scale(ga, gb));
+                        col.add(
+                            u.row_off + svec_index(ga, gb),
+                            -u.mat[(a, bb)] * svec_scale(ga, gb),
+                        );
                     }
                 }
             }
@@ -305,5 +370,14 @@ pub fn lower(p: &Problem) -> Lowered {
         colptr.push(rowval.len());
     }
     let a = CscMatrix::new(m, n, colptr, rowval, nzval);
-    Lowered { a, b, q, q0: p.objective.constant, cones, sym_offsets, scalar_offset, lmi_rows }
+    Lowered {
+        a,
+        b,
+        q,
+        q0: p.objective.constant,
+        cones,
+        sym_offsets,
+        scalar_offset,
+        lmi_rows,
+    }
 }

@@ -17,7 +17,9 @@ pub struct BlockMatrix {
 /// Deterministic pseudo-random numbers in [-1, 1] (a 64-bit LCG): enough to evaluate an
 /// expression at a generic point for the symmetry check.
 fn lcg(state: &mut u64) -> f64 {
-    *state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+    *state = state
+        .wrapping_mul(6364136223846793005)
+        .wrapping_add(1442695040888963407);
     ((*state >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
 }
 
@@ -44,14 +46,26 @@ impl BlockMatrix {
     /// generic point is symmetric everywhere with probability one).
     pub fn new(blocks: Vec<Vec<MatExpr>>) -> Result<BlockMatrix, SdpError> {
         let k = blocks.len();
-        let sizes: Vec<usize> = (0..k).map(|i| blocks[i].get(i).map(|b| b.rows).unwrap_or(0)).collect();
+        let sizes: Vec<usize> = (0..k)
+            .map(|i| blocks[i].get(i).map(|b| b.rows).unwrap_or(0))
+            .collect();
         for (i, row) in blocks.iter().enumerate() {
             if row.len() != k {
-                return Err(SdpError::BlockShape { row: i, col: row.len().min(k), expected: (k, k), found: (k, row.len()) });
+                return Err(SdpError::BlockShape {
+                    row: i,
+                    col: row.len().min(k),
+                    expected: (k, k),
+                    found: (k, row.len()),
+                });
             }
             for (j, b) in row.iter().enumerate() {
                 if b.shape() != (sizes[i], sizes[j]) {
-                    return Err(SdpError::BlockShape { row: i, col: j, expected: (sizes[i], sizes[j]), found: b.shape() });
+                    return Err(SdpError::BlockShape {
+                        row: i,
+                        col: j,
+                        expected: (sizes[i], sizes[j]),
+                        found: b.shape(),
+                    });
                 }
             }
         }
@@ -69,8 +83,18 @@ impl BlockMatrix {
         for seed in [0x5EED_0001u64, 0x5EED_0002] {
             let sym = |v: SymVar| generic_sym(v, seed);
             let sc = |s: ScalarVar| generic_scalar(s, seed);
-            let vals: Vec<Vec<Mat<f64>>> = self.blocks.iter().map(|r| r.iter().map(|b| b.eval(&sym, &sc)).collect()).collect();
-            let scale = vals.iter().flatten().flat_map(|m| (0..m.ncols()).flat_map(move |j| (0..m.nrows()).map(move |i| m[(i, j)].abs()))).fold(0.0f64, f64::max);
+            let vals: Vec<Vec<Mat<f64>>> = self
+                .blocks
+                .iter()
+                .map(|r| r.iter().map(|b| b.eval(&sym, &sc)).collect())
+                .collect();
+            let scale = vals
+                .iter()
+                .flatten()
+                .flat_map(|m| {
+                    (0..m.ncols()).flat_map(move |j| (0..m.nrows()).map(move |i| m[(i, j)].abs()))
+                })
+                .fold(0.0f64, f64::max);
             let scale = scale.max(f64::MIN_POSITIVE);
             for i in 0..self.sizes.len() {
                 for j in i..self.sizes.len() {
@@ -82,7 +106,11 @@ impl BlockMatrix {
                         }
                     }
                     if defect > SYMMETRY_TOLERANCE * scale {
-                        return Err(SdpError::Asymmetric { row: j, col: i, defect: defect / scale });
+                        return Err(SdpError::Asymmetric {
+                            row: j,
+                            col: i,
+                            defect: defect / scale,
+                        });
                     }
                 }
             }
@@ -96,7 +124,11 @@ impl BlockMatrix {
     }
 
     /// The value for given variable values (assembled dense matrix).
-    pub fn eval(&self, sym: &dyn Fn(SymVar) -> Mat<f64>, scalar: &dyn Fn(ScalarVar) -> f64) -> Mat<f64> {
+    pub fn eval(
+        &self,
+        sym: &dyn Fn(SymVar) -> Mat<f64>,
+        scalar: &dyn Fn(ScalarVar) -> f64,
+    ) -> Mat<f64> {
         let n = self.dim();
         let mut out = Mat::zeros(n, n);
         let mut r0 = 0;
@@ -104,7 +136,9 @@ impl BlockMatrix {
             let mut c0 = 0;
             for (j, b) in row.iter().enumerate() {
                 let v = b.eval(sym, scalar);
-                out.as_mut().submatrix_mut(r0, c0, self.sizes[i], self.sizes[j]).copy_from(&v);
+                out.as_mut()
+                    .submatrix_mut(r0, c0, self.sizes[i], self.sizes[j])
+                    .copy_from(&v);
                 c0 += self.sizes[j];
             }
             r0 += self.sizes[i];
@@ -177,13 +211,18 @@ impl Problem {
     /// A new symmetric `n x n` matrix variable.
     pub fn sym_var(&mut self, n: usize) -> SymVar {
         self.sym_sizes.push(n);
-        SymVar { id: self.sym_sizes.len() - 1, n }
+        SymVar {
+            id: self.sym_sizes.len() - 1,
+            n,
+        }
     }
 
     /// A new free scalar variable.
     pub fn scalar_var(&mut self) -> ScalarVar {
         self.n_scalars += 1;
-        ScalarVar { id: self.n_scalars - 1 }
+        ScalarVar {
+            id: self.n_scalars - 1,
+        }
     }
 
     fn check_vars_mat(&self, e: &MatExpr) -> Result<(), SdpError> {
@@ -198,14 +237,20 @@ impl Problem {
 
     fn check_sym(&self, v: SymVar) -> Result<(), SdpError> {
         if self.sym_sizes.get(v.id) != Some(&v.n) {
-            return Err(SdpError::ForeignVariable { what: "matrix", id: v.id });
+            return Err(SdpError::ForeignVariable {
+                what: "matrix",
+                id: v.id,
+            });
         }
         Ok(())
     }
 
     fn check_scalar(&self, v: ScalarVar) -> Result<(), SdpError> {
         if v.id >= self.n_scalars {
-            return Err(SdpError::ForeignVariable { what: "scalar", id: v.id });
+            return Err(SdpError::ForeignVariable {
+                what: "scalar",
+                id: v.id,
+            });
         }
         Ok(())
     }
@@ -221,13 +266,21 @@ impl Problem {
     }
 
     fn check_vars_block(&self, m: &BlockMatrix) -> Result<(), SdpError> {
-        m.blocks.iter().flatten().try_for_each(|e| self.check_vars_mat(e))
+        m.blocks
+            .iter()
+            .flatten()
+            .try_for_each(|e| self.check_vars_mat(e))
     }
 
     /// Add the matrix inequality `m ? 0` (sense `?`), named for diagnostics.
     pub fn add_lmi(&mut self, name: &str, m: BlockMatrix, sense: Sense) -> Result<LmiId, SdpError> {
         self.check_vars_block(&m)?;
-        self.lmis.push(Lmi { name: name.to_string(), matrix: m, sense, shift: None });
+        self.lmis.push(Lmi {
+            name: name.to_string(),
+            matrix: m,
+            sense,
+            shift: None,
+        });
         Ok(LmiId(self.lmis.len() - 1))
     }
 
@@ -255,7 +308,9 @@ impl Problem {
     /// Normalisation for a homogeneous problem: `sum_i tr X_i = total` over the given
     /// variables (e.g. `tr P + tr Q + tr R = 1`).
     pub fn add_trace_normalisation(&mut self, vars: &[SymVar], total: f64) -> Result<(), SdpError> {
-        let e = vars.iter().fold(ScalarExpr::constant(-total), |acc, v| acc + ScalarExpr::trace(*v));
+        let e = vars.iter().fold(ScalarExpr::constant(-total), |acc, v| {
+            acc + ScalarExpr::trace(*v)
+        });
         self.add_equality(e)
     }
 
@@ -274,7 +329,11 @@ impl Problem {
     /// Number of scalar unknowns after lowering (`n (n + 1) / 2` per matrix variable, plus the
     /// scalar variables).
     pub fn n_unknowns(&self) -> usize {
-        self.sym_sizes.iter().map(|&n| crate::svec::svec_len(n)).sum::<usize>() + self.n_scalars
+        self.sym_sizes
+            .iter()
+            .map(|&n| crate::svec::svec_len(n))
+            .sum::<usize>()
+            + self.n_scalars
     }
 
     /// Names of the LMIs, in order.

@@ -70,7 +70,11 @@ pub fn write_sdpa(p: &Problem, out: &mut dyn Write) -> Result<(), SdpError> {
     for (pos, &(r, sign)) in diag.iter().enumerate() {
         row_map[r].push((diag_block, pos + 1, pos + 1, sign));
     }
-    writeln!(out, "\"sdp crate export (delaycert): min c^T x s.t. sum x_i F_i - F_0 >= 0").map_err(io)?;
+    writeln!(
+        out,
+        "\"sdp crate export (delaycert): min c^T x s.t. sum x_i F_i - F_0 >= 0"
+    )
+    .map_err(io)?;
     writeln!(out, "\"objective constant term {} (not part of c)", low.q0).map_err(io)?;
     writeln!(out, "{n} = mDIM").map_err(io)?;
     let nblocks = psd.len() + usize::from(!diag.is_empty());
@@ -105,10 +109,12 @@ pub fn write_sdpa(p: &Problem, out: &mut dyn Write) -> Result<(), SdpError> {
 
 /// Write `p` in SDPA sparse format to the file at `path`.
 pub fn write_sdpa_file(p: &Problem, path: &std::path::Path) -> Result<(), SdpError> {
-    let f = std::fs::File::create(path).map_err(|e| SdpError::Io(format!("cannot create {}: {e}", path.display())))?;
+    let f = std::fs::File::create(path)
+        .map_err(|e| SdpError::Io(format!("cannot create {}: {e}", path.display())))?;
     let mut w = std::io::BufWriter::new(f);
     write_sdpa(p, &mut w)?;
-    w.flush().map_err(|e| SdpError::Io(format!("cannot write {}: {e}", path.display())))
+    w.flush()
+        .map_err(|e| SdpError::Io(format!("cannot write {}: {e}", path.display())))
 }
 
 #[cfg(test)]
@@ -123,11 +129,21 @@ mod tests {
         let mut p = Problem::new();
         let x = p.scalar_var();
         let y = p.scalar_var();
-        let s = MatExpr::scalar_times(x, &mat![[1.0, 0.0], [0.0, 0.0]]) + MatExpr::scalar_times(y, &mat![[0.0, 0.0], [0.0, 1.0]]) + MatExpr::constant(&mat![[0.0, 1.0], [1.0, 0.0]]);
-        p.add_lmi("S", BlockMatrix::single(s).unwrap(), Sense::PositiveSemidefinite).unwrap();
-        p.add_nonnegative(ScalarExpr::scalar(x) - ScalarExpr::constant(0.5)).unwrap();
-        p.add_equality(ScalarExpr::scalar(x) - ScalarExpr::scalar(y)).unwrap();
-        p.minimize(ScalarExpr::scalar(x) + ScalarExpr::scalar(y)).unwrap();
+        let s = MatExpr::scalar_times(x, &mat![[1.0, 0.0], [0.0, 0.0]])
+            + MatExpr::scalar_times(y, &mat![[0.0, 0.0], [0.0, 1.0]])
+            + MatExpr::constant(&mat![[0.0, 1.0], [1.0, 0.0]]);
+        p.add_lmi(
+            "S",
+            BlockMatrix::single(s).unwrap(),
+            Sense::PositiveSemidefinite,
+        )
+        .unwrap();
+        p.add_nonnegative(ScalarExpr::scalar(x) - ScalarExpr::constant(0.5))
+            .unwrap();
+        p.add_equality(ScalarExpr::scalar(x) - ScalarExpr::scalar(y))
+            .unwrap();
+        p.minimize(ScalarExpr::scalar(x) + ScalarExpr::scalar(y))
+            .unwrap();
         let mut buf = Vec::new();
         write_sdpa(&p, &mut buf).unwrap();
         let text = String::from_utf8(buf).unwrap();

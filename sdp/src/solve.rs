@@ -103,14 +103,26 @@ impl SolverSettings {
         ];
         for (name, v) in tols {
             if !(v > 0.0 && v < 1.0) {
-                return Err(SdpError::Setting { name, value: v.to_string(), reason: "must be in (0, 1)" });
+                return Err(SdpError::Setting {
+                    name,
+                    value: v.to_string(),
+                    reason: "must be in (0, 1)",
+                });
             }
         }
         if self.max_iter == 0 {
-            return Err(SdpError::Setting { name: "max_iter", value: "0".into(), reason: "must be at least 1" });
+            return Err(SdpError::Setting {
+                name: "max_iter",
+                value: "0".into(),
+                reason: "must be at least 1",
+            });
         }
         if !(self.time_limit > 0.0) {
-            return Err(SdpError::Setting { name: "time_limit", value: self.time_limit.to_string(), reason: "must be positive (INFINITY for none)" });
+            return Err(SdpError::Setting {
+                name: "time_limit",
+                value: self.time_limit.to_string(),
+                reason: "must be positive (INFINITY for none)",
+            });
         }
         Ok(())
     }
@@ -231,9 +243,16 @@ pub enum Outcome {
     Solved(Solution),
     /// An infeasibility certificate was found; `residual` is its residual
     /// (Clarabel's `res_primal_inf` or `res_dual_inf`).
-    Infeasible { kind: InfeasibilityKind, residual: f64, info: SolveInfo },
+    Infeasible {
+        kind: InfeasibilityKind,
+        residual: f64,
+        info: SolveInfo,
+    },
     /// The solver could not decide; the last iterate is kept for diagnostics only.
-    Inconclusive { reason: InconclusiveReason, last: Solution },
+    Inconclusive {
+        reason: InconclusiveReason,
+        last: Solution,
+    },
 }
 
 fn run(p: &Problem, settings: &SolverSettings) -> Result<(Outcome, Lowered), SdpError> {
@@ -244,14 +263,22 @@ fn run(p: &Problem, settings: &SolverSettings) -> Result<(Outcome, Lowered), Sdp
     let assembly_time = t0.elapsed().as_secs_f64();
     let n = low.q.len();
     if n == 0 || low.b.is_empty() {
-        return Err(SdpError::EmptyProblem { unknowns: n, constraints: low.b.len() });
+        return Err(SdpError::EmptyProblem {
+            unknowns: n,
+            constraints: low.b.len(),
+        });
     }
     let pm = CscMatrix::<f64>::zeros((n, n));
-    let mut solver = DefaultSolver::new(&pm, &low.q, &low.a, &low.b, &low.cones, settings.clarabel()).map_err(|e| SdpError::Solver(format!("{e:?}")))?;
+    let mut solver =
+        DefaultSolver::new(&pm, &low.q, &low.a, &low.b, &low.cones, settings.clarabel())
+            .map_err(|e| SdpError::Solver(format!("{e:?}")))?;
     match settings.verbosity {
         Verbosity::Quiet => {}
         Verbosity::Capture => clarabel::io::ConfigurablePrintTarget::print_to_buffer(&mut solver),
-        Verbosity::Stderr => clarabel::io::ConfigurablePrintTarget::print_to_stream(&mut solver, Box::new(std::io::stderr())),
+        Verbosity::Stderr => clarabel::io::ConfigurablePrintTarget::print_to_stream(
+            &mut solver,
+            Box::new(std::io::stderr()),
+        ),
     }
     solver.solve();
     let log = if settings.verbosity == Verbosity::Capture {
@@ -278,18 +305,32 @@ fn run(p: &Problem, settings: &SolverSettings) -> Result<(Outcome, Lowered), Sdp
         objective: sol.obj_val + low.q0,
         info: info.clone(),
     };
-    let inconclusive = |reason| Outcome::Inconclusive { reason, last: solution.clone() };
+    let inconclusive = |reason| Outcome::Inconclusive {
+        reason,
+        last: solution.clone(),
+    };
     let outcome = match sol.status {
         SolverStatus::Solved => Outcome::Solved(solution.clone()),
-        SolverStatus::PrimalInfeasible => Outcome::Infeasible { kind: InfeasibilityKind::Primal, residual: solver.info.res_primal_inf, info },
-        SolverStatus::DualInfeasible => Outcome::Infeasible { kind: InfeasibilityKind::Dual, residual: solver.info.res_dual_inf, info },
+        SolverStatus::PrimalInfeasible => Outcome::Infeasible {
+            kind: InfeasibilityKind::Primal,
+            residual: solver.info.res_primal_inf,
+            info,
+        },
+        SolverStatus::DualInfeasible => Outcome::Infeasible {
+            kind: InfeasibilityKind::Dual,
+            residual: solver.info.res_dual_inf,
+            info,
+        },
         SolverStatus::AlmostSolved => inconclusive(InconclusiveReason::AlmostSolved),
-        SolverStatus::AlmostPrimalInfeasible | SolverStatus::AlmostDualInfeasible => inconclusive(InconclusiveReason::AlmostInfeasible),
+        SolverStatus::AlmostPrimalInfeasible | SolverStatus::AlmostDualInfeasible => {
+            inconclusive(InconclusiveReason::AlmostInfeasible)
+        }
         SolverStatus::MaxIterations => inconclusive(InconclusiveReason::MaxIterations),
         SolverStatus::MaxTime => inconclusive(InconclusiveReason::MaxTime),
-        SolverStatus::NumericalError | SolverStatus::InsufficientProgress | SolverStatus::CallbackTerminated | SolverStatus::Unsolved => {
-            inconclusive(InconclusiveReason::Numerical)
-        }
+        SolverStatus::NumericalError
+        | SolverStatus::InsufficientProgress
+        | SolverStatus::CallbackTerminated
+        | SolverStatus::Unsolved => inconclusive(InconclusiveReason::Numerical),
     };
     Ok((outcome, low))
 }
@@ -315,7 +356,11 @@ pub struct StrictSettings {
 
 impl Default for StrictSettings {
     fn default() -> StrictSettings {
-        StrictSettings { solver: SolverSettings::default(), threshold: 1e-6, margin_cap: 1.0 }
+        StrictSettings {
+            solver: SolverSettings::default(),
+            threshold: 1e-6,
+            margin_cap: 1.0,
+        }
     }
 }
 
@@ -329,7 +374,11 @@ pub enum StrictOutcome {
     /// are infeasible (`margin = None`, with the certificate's residual in `detail`).
     NotStrictlyFeasible { margin: Option<f64>, detail: String },
     /// The solver could not decide.
-    Inconclusive { reason: InconclusiveReason, margin: Option<f64>, detail: String },
+    Inconclusive {
+        reason: InconclusiveReason,
+        margin: Option<f64>,
+        detail: String,
+    },
 }
 
 /// Solve the margin problem: maximise t subject to every strict LMI shifted by `t I`
@@ -337,9 +386,16 @@ pub enum StrictOutcome {
 /// unchanged, and `t <= margin_cap`. The problem's own objective is ignored. A homogeneous
 /// problem needs a normalisation (e.g. [`Problem::add_trace_normalisation`]) or the margin is
 /// meaningless.
-pub fn strictly_feasible(p: &Problem, settings: &StrictSettings) -> Result<StrictOutcome, SdpError> {
+pub fn strictly_feasible(
+    p: &Problem,
+    settings: &StrictSettings,
+) -> Result<StrictOutcome, SdpError> {
     if !(settings.threshold > 0.0) || !(settings.margin_cap > settings.threshold) {
-        return Err(SdpError::Setting { name: "threshold/margin_cap", value: format!("{}/{}", settings.threshold, settings.margin_cap), reason: "need 0 < threshold < margin_cap" });
+        return Err(SdpError::Setting {
+            name: "threshold/margin_cap",
+            value: format!("{}/{}", settings.threshold, settings.margin_cap),
+            reason: "need 0 < threshold < margin_cap",
+        });
     }
     let mut q = p.clone();
     let t = q.scalar_var();

@@ -73,7 +73,11 @@ mod tests {
             for j in 0..n {
                 for i in 0..n {
                     let (x, y) = (a[(i, j)], back[(i, j)]);
-                    let tol = if i == j { 0.0 } else { 2.0 * f64::EPSILON * x.abs() };
+                    let tol = if i == j {
+                        0.0
+                    } else {
+                        2.0 * f64::EPSILON * x.abs()
+                    };
                     assert!((x - y).abs() <= tol, "n = {n}, ({i},{j}): {x} vs {y}");
                 }
             }
@@ -82,7 +86,12 @@ mod tests {
 
     #[test]
     fn svec_inner_product_is_trace_of_product() {
-        let (a, b) = (sym(5), Mat::from_fn(5, 5, |i, j| ((i + 2 * j) % 3) as f64 + ((j + 2 * i) % 3) as f64));
+        let (a, b) = (
+            sym(5),
+            Mat::from_fn(5, 5, |i, j| {
+                ((i + 2 * j) % 3) as f64 + ((j + 2 * i) % 3) as f64
+            }),
+        );
         let dot: f64 = svec(&a).iter().zip(svec(&b)).map(|(x, y)| x * y).sum();
         let ab = &a * &b;
         let tr: f64 = (0..5).map(|i| ab[(i, i)]).sum();
@@ -93,7 +102,10 @@ mod tests {
     fn svec_order_is_upper_triangle_by_column() {
         let a = Mat::from_fn(3, 3, |i, j| (10 * i.min(j) + i.max(j)) as f64);
         let s2 = std::f64::consts::SQRT_2;
-        assert_eq!(svec(&a), vec![0.0, 1.0 * s2, 11.0, 2.0 * s2, 12.0 * s2, 22.0]);
+        assert_eq!(
+            svec(&a),
+            vec![0.0, 1.0 * s2, 11.0, 2.0 * s2, 12.0 * s2, 22.0]
+        );
     }
 
     #[test]

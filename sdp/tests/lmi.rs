@@ -16,8 +16,14 @@ fn lyapunov(a: &Mat<f64>) -> (Problem, SymVar, BlockMatrix) {
     let x = p.sym_var(n);
     let lyap = MatExpr::var(x).left_mul(&a.transpose().to_owned()) + MatExpr::var(x).right_mul(a);
     let lmi = BlockMatrix::single(lyap).unwrap();
-    p.add_lmi("lyapunov", lmi.clone(), Sense::NegativeDefinite).unwrap();
-    p.add_lmi("P", BlockMatrix::single(MatExpr::var(x)).unwrap(), Sense::PositiveDefinite).unwrap();
+    p.add_lmi("lyapunov", lmi.clone(), Sense::NegativeDefinite)
+        .unwrap();
+    p.add_lmi(
+        "P",
+        BlockMatrix::single(MatExpr::var(x)).unwrap(),
+        Sense::PositiveDefinite,
+    )
+    .unwrap();
     p.add_trace_normalisation(&[x], 1.0).unwrap();
     (p, x, lmi)
 }
@@ -34,8 +40,16 @@ fn lyapunov_feasible_for_hurwitz_matrix_and_residuals_hold() {
             let (ep, el) = (eigvals(&pv), eigvals(&lp));
             // Independent check: P > 0 and A^T P + P A < 0 with at least the claimed margin
             // (up to the solver's feasibility tolerance).
-            assert!(ep[0] >= margin * (1.0 - 1e-4), "min eig P = {} < margin {margin}", ep[0]);
-            assert!(el[2] <= -margin * (1.0 - 1e-4), "max eig A'P+PA = {} > -margin {margin}", el[2]);
+            assert!(
+                ep[0] >= margin * (1.0 - 1e-4),
+                "min eig P = {} < margin {margin}",
+                ep[0]
+            );
+            assert!(
+                el[2] <= -margin * (1.0 - 1e-4),
+                "max eig A'P+PA = {} > -margin {margin}",
+                el[2]
+            );
             let tr: f64 = (0..3).map(|i| pv[(i, i)]).sum();
             assert!((tr - 1.0).abs() < 1e-7);
             // Also recompute A^T P + P A directly from P (not through the expression layer).
@@ -91,8 +105,16 @@ fn min_max_eigenvalue_matches_independent_eigenvalues() {
     let x1 = p.scalar_var();
     let x2 = p.scalar_var();
     let id = Mat::<f64>::identity(3, 3);
-    let s = MatExpr::scalar_times(t, &id) - MatExpr::constant(&a0) - MatExpr::scalar_times(x1, &a1) - MatExpr::scalar_times(x2, &a2);
-    p.add_lmi("tI - A(x)", BlockMatrix::single(s).unwrap(), Sense::PositiveSemidefinite).unwrap();
+    let s = MatExpr::scalar_times(t, &id)
+        - MatExpr::constant(&a0)
+        - MatExpr::scalar_times(x1, &a1)
+        - MatExpr::scalar_times(x2, &a2);
+    p.add_lmi(
+        "tI - A(x)",
+        BlockMatrix::single(s).unwrap(),
+        Sense::PositiveSemidefinite,
+    )
+    .unwrap();
     p.minimize(ScalarExpr::scalar(t)).unwrap();
     let sol = match solve(&p, &SolverSettings::default()).unwrap() {
         Outcome::Solved(s) => s,
@@ -102,7 +124,10 @@ fn min_max_eigenvalue_matches_independent_eigenvalues() {
     let ax = &a0 + &a1 * faer::Scale(v1) + &a2 * faer::Scale(v2);
     let lmax = |m: &Mat<f64>| *eigvals(m).last().unwrap();
     let at_opt = lmax(&ax);
-    assert!((tv - at_opt).abs() < 1e-6, "t = {tv}, lambda_max(A(x*)) = {at_opt}");
+    assert!(
+        (tv - at_opt).abs() < 1e-6,
+        "t = {tv}, lambda_max(A(x*)) = {at_opt}"
+    );
     assert!((sol.objective - tv).abs() < 1e-12);
     // Independent: a fine grid search around x* never beats the SDP optimum.
     let mut best = f64::INFINITY;
@@ -114,7 +139,10 @@ fn min_max_eigenvalue_matches_independent_eigenvalues() {
         }
     }
     assert!(best >= at_opt - 1e-6, "grid found {best} < SDP {at_opt}");
-    assert!(best <= at_opt + 1e-3, "grid best {best} far above SDP {at_opt}: grid too coarse?");
+    assert!(
+        best <= at_opt + 1e-3,
+        "grid best {best} far above SDP {at_opt}: grid too coarse?"
+    );
 }
 
 /// A known optimum from Clarabel's own SDP example family: min tr(X) s.t. <C, X> = 1,
@@ -124,15 +152,26 @@ fn trace_minimisation_matches_closed_form() {
     let c = mat![[1.0, 2.0, 4.0], [2.0, 3.0, 5.0], [4.0, 5.0, 6.0]];
     let mut p = Problem::new();
     let x = p.sym_var(3);
-    p.add_lmi("X", BlockMatrix::single(MatExpr::var(x)).unwrap(), Sense::PositiveSemidefinite).unwrap();
-    p.add_equality(ScalarExpr::weighted_trace(&c, x) - ScalarExpr::constant(1.0)).unwrap();
+    p.add_lmi(
+        "X",
+        BlockMatrix::single(MatExpr::var(x)).unwrap(),
+        Sense::PositiveSemidefinite,
+    )
+    .unwrap();
+    p.add_equality(ScalarExpr::weighted_trace(&c, x) - ScalarExpr::constant(1.0))
+        .unwrap();
     p.minimize(ScalarExpr::trace(x)).unwrap();
     let sol = match solve(&p, &SolverSettings::default()).unwrap() {
         Outcome::Solved(s) => s,
         other => panic!("{other:?}"),
     };
     let lmax = *eigvals(&c).last().unwrap();
-    assert!((sol.objective - 1.0 / lmax).abs() < 1e-7, "{} vs {}", sol.objective, 1.0 / lmax);
+    assert!(
+        (sol.objective - 1.0 / lmax).abs() < 1e-7,
+        "{} vs {}",
+        sol.objective,
+        1.0 / lmax
+    );
     // Residuals: X >= 0 and <C, X> = 1 at the returned point.
     let xv = sol.value(x);
     assert!(eigvals(&xv)[0] > -1e-7);
@@ -145,10 +184,19 @@ fn primal_infeasible_problem_reports_certificate() {
     // X >= 0 and tr X = -1: impossible.
     let mut p = Problem::new();
     let x = p.sym_var(2);
-    p.add_lmi("X", BlockMatrix::single(MatExpr::var(x)).unwrap(), Sense::PositiveSemidefinite).unwrap();
+    p.add_lmi(
+        "X",
+        BlockMatrix::single(MatExpr::var(x)).unwrap(),
+        Sense::PositiveSemidefinite,
+    )
+    .unwrap();
     p.add_trace_normalisation(&[x], -1.0).unwrap();
     match solve(&p, &SolverSettings::default()).unwrap() {
-        Outcome::Infeasible { kind: InfeasibilityKind::Primal, residual, .. } => assert!(residual < 1e-6, "residual {residual}"),
+        Outcome::Infeasible {
+            kind: InfeasibilityKind::Primal,
+            residual,
+            ..
+        } => assert!(residual < 1e-6, "residual {residual}"),
         other => panic!("{other:?}"),
     }
 }
@@ -172,14 +220,22 @@ fn asymmetric_block_is_rejected_with_block_position() {
     }
     // A diagonal block that is not symmetric on its own: A^T X alone.
     let single = BlockMatrix::single(MatExpr::var(x).left_mul(&f));
-    assert!(matches!(single, Err(SdpError::Asymmetric { row: 0, col: 0, .. })));
+    assert!(matches!(
+        single,
+        Err(SdpError::Asymmetric { row: 0, col: 0, .. })
+    ));
     // The correct pair is accepted.
     let ok = BlockMatrix::new(vec![
         vec![MatExpr::var(x), MatExpr::var(x).right_mul(&f)],
         vec![MatExpr::var(x).right_mul(&f).transpose(), MatExpr::var(x)],
     ]);
     assert!(ok.is_ok());
-    let msg = SdpError::Asymmetric { row: 1, col: 0, defect: 0.5 }.to_string();
+    let msg = SdpError::Asymmetric {
+        row: 1,
+        col: 0,
+        defect: 0.5,
+    }
+    .to_string();
     assert!(msg.contains("block (1, 0)") && msg.contains("transpose"));
 }
 
@@ -188,8 +244,14 @@ fn block_shape_mismatch_is_rejected() {
     let mut p = Problem::new();
     let x = p.sym_var(2);
     let y = p.sym_var(3);
-    let b = BlockMatrix::new(vec![vec![MatExpr::var(x), MatExpr::zeros(2, 2)], vec![MatExpr::zeros(3, 2), MatExpr::var(y)]]);
-    assert!(matches!(b, Err(SdpError::BlockShape { row: 0, col: 1, .. })));
+    let b = BlockMatrix::new(vec![
+        vec![MatExpr::var(x), MatExpr::zeros(2, 2)],
+        vec![MatExpr::zeros(3, 2), MatExpr::var(y)],
+    ]);
+    assert!(matches!(
+        b,
+        Err(SdpError::BlockShape { row: 0, col: 1, .. })
+    ));
 }
 
 #[test]
@@ -198,7 +260,11 @@ fn foreign_variable_is_rejected() {
     let _ = p1.sym_var(2);
     let mut p2 = Problem::new();
     let x3 = p2.sym_var(3);
-    let r = p1.add_lmi("x", BlockMatrix::single(MatExpr::var(x3)).unwrap(), Sense::PositiveSemidefinite);
+    let r = p1.add_lmi(
+        "x",
+        BlockMatrix::single(MatExpr::var(x3)).unwrap(),
+        Sense::PositiveSemidefinite,
+    );
     assert!(matches!(r, Err(SdpError::ForeignVariable { .. })));
 }
 
@@ -209,7 +275,10 @@ fn iteration_limit_is_reported_inconclusive() {
     let mut s = StrictSettings::default();
     s.solver.max_iter = 2;
     match strictly_feasible(&p, &s).unwrap() {
-        StrictOutcome::Inconclusive { reason: InconclusiveReason::MaxIterations, .. } => {}
+        StrictOutcome::Inconclusive {
+            reason: InconclusiveReason::MaxIterations,
+            ..
+        } => {}
         other => panic!("{other:?}"),
     }
 }
@@ -221,7 +290,11 @@ fn captured_log_is_returned_and_quiet_by_default() {
     let mut s = StrictSettings::default();
     s.solver.verbosity = Verbosity::Capture;
     match strictly_feasible(&p, &s).unwrap() {
-        StrictOutcome::Feasible { solution, .. } => assert!(solution.info.log.contains("Clarabel"), "log: {}", solution.info.log),
+        StrictOutcome::Feasible { solution, .. } => assert!(
+            solution.info.log.contains("Clarabel"),
+            "log: {}",
+            solution.info.log
+        ),
         other => panic!("{other:?}"),
     }
     match strictly_feasible(&p, &StrictSettings::default()).unwrap() {
@@ -234,12 +307,21 @@ fn captured_log_is_returned_and_quiet_by_default() {
 fn invalid_settings_are_errors() {
     let mut s = SolverSettings::default();
     s.tol_feas = 0.0;
-    assert!(matches!(s.validate(), Err(SdpError::Setting { name: "tol_feas", .. })));
+    assert!(matches!(
+        s.validate(),
+        Err(SdpError::Setting {
+            name: "tol_feas",
+            ..
+        })
+    ));
 }
 
 #[test]
 fn empty_problem_is_an_error_not_a_panic() {
-    assert!(matches!(solve(&Problem::new(), &SolverSettings::default()), Err(SdpError::EmptyProblem { .. })));
+    assert!(matches!(
+        solve(&Problem::new(), &SolverSettings::default()),
+        Err(SdpError::EmptyProblem { .. })
+    ));
 }
 
 /// Cones of side >= 4 go through Clarabel's BLAS/LAPACK path (sides 1-3 use closed forms):
@@ -247,7 +329,15 @@ fn empty_problem_is_an_error_not_a_panic() {
 #[test]
 fn lyapunov_6x6_goes_through_the_blas_backend_and_residuals_hold() {
     // Upper triangular, eigenvalues -0.3 .. -1.8, coupled above the diagonal.
-    let a = Mat::from_fn(6, 6, |i, j| if i == j { -0.3 * (i + 1) as f64 } else if j > i { 0.7 / (j - i) as f64 } else { 0.0 });
+    let a = Mat::from_fn(6, 6, |i, j| {
+        if i == j {
+            -0.3 * (i + 1) as f64
+        } else if j > i {
+            0.7 / (j - i) as f64
+        } else {
+            0.0
+        }
+    });
     let (p, x, lmi) = lyapunov(&a);
     match strictly_feasible(&p, &StrictSettings::default()).unwrap() {
         StrictOutcome::Feasible { margin, solution } => {
@@ -263,5 +353,8 @@ fn lyapunov_6x6_goes_through_the_blas_backend_and_residuals_hold() {
     let mut b = a.clone();
     b[(5, 5)] = 0.1;
     let (p, _, _) = lyapunov(&b);
-    assert!(matches!(strictly_feasible(&p, &StrictSettings::default()).unwrap(), StrictOutcome::NotStrictlyFeasible { .. }));
+    assert!(matches!(
+        strictly_feasible(&p, &StrictSettings::default()).unwrap(),
+        StrictOutcome::NotStrictlyFeasible { .. }
+    ));
 }

@@ -20,7 +20,10 @@
 
 use crate::model::DelaySystem;
 use faer::{Mat, MatRef, Side};
-use sdp::{BlockMatrix, KktSolver, MatExpr, Problem, Sense, SolverSettings, StrictOutcome, StrictSettings, SymVar, Verbosity};
+use sdp::{
+    BlockMatrix, KktSolver, MatExpr, Problem, Sense, SolverSettings, StrictOutcome, StrictSettings,
+    SymVar, Verbosity,
+};
 
 /// Settings of one eq. 66 solve; every field documented with its default.
 #[derive(Clone, Debug)]
@@ -45,7 +48,14 @@ pub struct Eq66Settings {
 
 impl Default for Eq66Settings {
     fn default() -> Self {
-        Eq66Settings { threshold: 1e-7, tol_gap: 1e-7, tol_feas: 1e-8, max_iter: 100, kkt: KktSolver::FaerSupernodal, verbose: false }
+        Eq66Settings {
+            threshold: 1e-7,
+            tol_gap: 1e-7,
+            tol_feas: 1e-8,
+            max_iter: 100,
+            kkt: KktSolver::FaerSupernodal,
+            verbose: false,
+        }
     }
 }
 
@@ -82,10 +92,18 @@ impl Eq66Settings {
             tol_feas: self.tol_feas,
             max_iter: self.max_iter,
             kkt: self.kkt,
-            verbosity: if self.verbose { Verbosity::Stderr } else { Verbosity::Quiet },
+            verbosity: if self.verbose {
+                Verbosity::Stderr
+            } else {
+                Verbosity::Quiet
+            },
             ..SolverSettings::default()
         };
-        StrictSettings { solver, threshold: self.threshold, margin_cap: 1.0 }
+        StrictSettings {
+            solver,
+            threshold: self.threshold,
+            margin_cap: 1.0,
+        }
     }
 }
 
@@ -122,30 +140,47 @@ pub enum Eq66Outcome {
 fn m_expr(e: &Mat<f64>, f: &Mat<f64>, tau: f64, p: SymVar, q: SymVar, r: SymVar) -> BlockMatrix {
     let n = e.nrows();
     let ef = e + f;
-    let (et, ft, eft) = (e.transpose().to_owned(), f.transpose().to_owned(), ef.transpose().to_owned());
+    let (et, ft, eft) = (
+        e.transpose().to_owned(),
+        f.transpose().to_owned(),
+        ef.transpose().to_owned(),
+    );
     let var = MatExpr::var;
     let z = || MatExpr::zeros(n, n);
     // N1 = (E+F)^T P + P (E+F) + tau E^T R E + Q
-    let n1 = var(p).left_mul(&eft) + var(p).right_mul(&ef) + tau * MatExpr::congruence(r, e) + var(q);
+    let n1 =
+        var(p).left_mul(&eft) + var(p).right_mul(&ef) + tau * MatExpr::congruence(r, e) + var(q);
     let m12 = var(p).right_mul(f); //                    P F
     let m13 = tau * var(r).left_mul(&et).right_mul(f); // tau E^T R F
     let m21 = var(p).left_mul(&ft); //                   F^T P
     let m22 = (-1.0 / tau) * var(r); //                  -R / tau
     let m31 = tau * var(r).left_mul(&ft).right_mul(e); // tau F^T R E
     let m33 = tau * MatExpr::congruence(r, f) - var(q); // tau F^T R F - Q
-    BlockMatrix::new(vec![vec![n1, m12, m13], vec![m21, m22, z()], vec![m31, z(), m33]])
-        .expect("eq. 66 block matrix is symmetric by construction")
+    BlockMatrix::new(vec![
+        vec![n1, m12, m13],
+        vec![m21, m22, z()],
+        vec![m31, z(), m33],
+    ])
+    .expect("eq. 66 block matrix is symmetric by construction")
 }
 
 /// One SDP: is eq. 66 strictly feasible at `tau > 0`?
 pub fn solve(sys: &DelaySystem, tau: f64, settings: &Eq66Settings) -> Eq66Outcome {
     let n = sys.e.nrows();
     if !(tau > 0.0 && tau.is_finite()) {
-        return Eq66Outcome::Inconclusive { detail: format!("eq. 66 needs a finite delay tau > 0, got {tau}") };
+        return Eq66Outcome::Inconclusive {
+            detail: format!("eq. 66 needs a finite delay tau > 0, got {tau}"),
+        };
     }
     if n == 0 || sys.e.ncols() != n || sys.f.nrows() != n || sys.f.ncols() != n {
         return Eq66Outcome::Inconclusive {
-            detail: format!("E ({}x{}) and F ({}x{}) must be square of the same size", sys.e.nrows(), sys.e.ncols(), sys.f.nrows(), sys.f.ncols()),
+            detail: format!(
+                "E ({}x{}) and F ({}x{}) must be square of the same size",
+                sys.e.nrows(),
+                sys.e.ncols(),
+                sys.f.nrows(),
+                sys.f.ncols()
+            ),
         };
     }
     let mut prob = Problem::new();
@@ -153,24 +188,45 @@ pub fn solve(sys: &DelaySystem, tau: f64, settings: &Eq66Settings) -> Eq66Outcom
     let m = m_expr(&sys.e, &sys.f, tau, p, q, r);
     let built = (|| -> Result<(), sdp::SdpError> {
         for (name, v) in [("P", p), ("Q", q), ("R", r)] {
-            prob.add_lmi(name, BlockMatrix::single(MatExpr::var(v))?, Sense::PositiveDefinite)?;
+            prob.add_lmi(
+                name,
+                BlockMatrix::single(MatExpr::var(v))?,
+                Sense::PositiveDefinite,
+            )?;
         }
         prob.add_lmi("M (eq. 66)", m, Sense::NegativeDefinite)?;
         prob.add_trace_normalisation(&[p, q, r], 1.0)
     })();
     if let Err(e) = built {
-        return Eq66Outcome::Inconclusive { detail: format!("building the eq. 66 SDP failed: {e}") };
+        return Eq66Outcome::Inconclusive {
+            detail: format!("building the eq. 66 SDP failed: {e}"),
+        };
     }
     match sdp::strictly_feasible(&prob, &settings.strict()) {
-        Err(e) => Eq66Outcome::Inconclusive { detail: format!("eq. 66 SDP at tau = {tau}: {e}") },
-        Ok(StrictOutcome::NotStrictlyFeasible { margin, detail }) => Eq66Outcome::Infeasible { margin, detail: format!("eq. 66 at tau = {tau}: {detail}") },
-        Ok(StrictOutcome::Inconclusive { detail, .. }) => Eq66Outcome::Inconclusive { detail: format!("eq. 66 at tau = {tau}: {detail}") },
+        Err(e) => Eq66Outcome::Inconclusive {
+            detail: format!("eq. 66 SDP at tau = {tau}: {e}"),
+        },
+        Ok(StrictOutcome::NotStrictlyFeasible { margin, detail }) => Eq66Outcome::Infeasible {
+            margin,
+            detail: format!("eq. 66 at tau = {tau}: {detail}"),
+        },
+        Ok(StrictOutcome::Inconclusive { detail, .. }) => Eq66Outcome::Inconclusive {
+            detail: format!("eq. 66 at tau = {tau}: {detail}"),
+        },
         Ok(StrictOutcome::Feasible { margin, solution }) => {
-            let sol = Eq66Solution { delay: tau, p: solution.value(p), q: solution.value(q), r: solution.value(r), margin };
+            let sol = Eq66Solution {
+                delay: tau,
+                p: solution.value(p),
+                q: solution.value(q),
+                r: solution.value(r),
+                margin,
+            };
             match float_check(sys, &sol) {
                 Ok(()) => Eq66Outcome::Feasible(sol),
                 Err(why) => Eq66Outcome::Inconclusive {
-                    detail: format!("eq. 66 at tau = {tau}: solver claimed margin {margin:.3e} but {why}"),
+                    detail: format!(
+                        "eq. 66 at tau = {tau}: solver claimed margin {margin:.3e} but {why}"
+                    ),
                 },
             }
         }
@@ -180,14 +236,25 @@ pub fn solve(sys: &DelaySystem, tau: f64, settings: &Eq66Settings) -> Eq66Outcom
 /// Floating-point re-check of a claimed solution: `P, Q, R > 0` and `max eig M < 0` by
 /// faer's symmetric eigenvalues (not a proof; see `crate::verify`).
 fn float_check(sys: &DelaySystem, s: &Eq66Solution) -> Result<(), String> {
-    let min_eig = |m: &Mat<f64>| m.self_adjoint_eigenvalues(Side::Lower).map(|v| v[0]).unwrap_or(f64::NAN);
+    let min_eig = |m: &Mat<f64>| {
+        m.self_adjoint_eigenvalues(Side::Lower)
+            .map(|v| v[0])
+            .unwrap_or(f64::NAN)
+    };
     for (name, v) in [("P", &s.p), ("Q", &s.q), ("R", &s.r)] {
         let l = min_eig(v);
         if !(l > 0.0) {
             return Err(format!("min eig {name} = {l:.3e} is not > 0"));
         }
     }
-    let m = m_matrix(sys.e.as_ref(), sys.f.as_ref(), s.delay, s.p.as_ref(), s.q.as_ref(), s.r.as_ref());
+    let m = m_matrix(
+        sys.e.as_ref(),
+        sys.f.as_ref(),
+        s.delay,
+        s.p.as_ref(),
+        s.q.as_ref(),
+        s.r.as_ref(),
+    );
     let minus = -m;
     let l = min_eig(&minus);
     if !(l > 0.0) {
@@ -197,7 +264,14 @@ fn float_check(sys: &DelaySystem, s: &Eq66Solution) -> Result<(), String> {
 }
 
 /// The block matrix M of eq. 66 in floating point (for diagnostics and tests; not a proof).
-pub fn m_matrix(e: MatRef<f64>, f: MatRef<f64>, tau: f64, p: MatRef<f64>, q: MatRef<f64>, r: MatRef<f64>) -> Mat<f64> {
+pub fn m_matrix(
+    e: MatRef<f64>,
+    f: MatRef<f64>,
+    tau: f64,
+    p: MatRef<f64>,
+    q: MatRef<f64>,
+    r: MatRef<f64>,
+) -> Mat<f64> {
     let n = e.nrows();
     let ef = e + f;
     let n1 = ef.transpose() * p + p * &ef + (e.transpose() * r * e) * faer::Scale(tau) + q;
@@ -206,7 +280,9 @@ pub fn m_matrix(e: MatRef<f64>, f: MatRef<f64>, tau: f64, p: MatRef<f64>, q: Mat
     let m22 = r * faer::Scale(-1.0 / tau);
     let m33 = (f.transpose() * r * f) * faer::Scale(tau) - q;
     let mut m = Mat::zeros(3 * n, 3 * n);
-    let mut put = |bi: usize, bj: usize, b: &Mat<f64>| m.as_mut().submatrix_mut(bi * n, bj * n, n, n).copy_from(b);
+    let mut put = |bi: usize, bj: usize, b: &Mat<f64>| {
+        m.as_mut().submatrix_mut(bi * n, bj * n, n, n).copy_from(b)
+    };
     put(0, 0, &n1);
     put(0, 1, &m12);
     put(1, 0, &m12.transpose().to_owned()); // F^T P
@@ -224,21 +300,41 @@ mod tests {
     use faer::mat;
 
     fn system(e: Mat<f64>, f: Mat<f64>) -> DelaySystem {
-        DelaySystem { e, f, formulation: Formulation::General }
+        DelaySystem {
+            e,
+            f,
+            formulation: Formulation::General,
+        }
     }
 
     /// `E=[[-2,0],[0,-0.9]], F=[[-1,0],[-1,-1]]` (Gu, Kharitonov & Chen 2003; exact margin
     /// 6.1726). An independent CVXPY + Clarabel run of eq. 66 gave sup about 0.998.
     fn classic() -> DelaySystem {
-        system(mat![[-2.0, 0.0], [0.0, -0.9]], mat![[-1.0, 0.0], [-1.0, -1.0]])
+        system(
+            mat![[-2.0, 0.0], [0.0, -0.9]],
+            mat![[-1.0, 0.0], [-1.0, -1.0]],
+        )
     }
 
     /// Fig. 2 of the paper in reduced coordinates (math.md section 3, pinned case):
     /// eta1 = 0.73, eta2 = 1.02, b_i = 0.8, the printed adjacency. N = 11.
     pub(crate) fn fig2_reduced() -> DelaySystem {
-        let a = [[0., 1., 0., 0., 0., 0.], [1., 0., 0., 0., 0., 0.], [1., 0., 0., 0., 0., 0.], [0., 1., 1., 0., 0., 0.], [0., 0., 1., 0., 0., 1.], [0., 0., 0., 1., 1., 0.]];
+        let a = [
+            [0., 1., 0., 0., 0., 0.],
+            [1., 0., 0., 0., 0., 0.],
+            [1., 0., 0., 0., 0., 0.],
+            [0., 1., 1., 0., 0., 0.],
+            [0., 0., 1., 0., 0., 1.],
+            [0., 0., 0., 1., 1., 0.],
+        ];
         let (n, eta1, eta2, b) = (6usize, 0.73, 1.02, 0.8);
-        let l = Mat::from_fn(n, n, |i, j| if i == j { a[i].iter().sum::<f64>() } else { -a[i][j] });
+        let l = Mat::from_fn(n, n, |i, j| {
+            if i == j {
+                a[i].iter().sum::<f64>()
+            } else {
+                -a[i][j]
+            }
+        });
         let big = 2 * n - 1;
         let mut e = Mat::zeros(big, big);
         let mut f = Mat::zeros(big, big);
@@ -273,14 +369,30 @@ mod tests {
         // Independent eigenvalue checks of the returned matrices (faer, not the solver).
         for (name, v) in [("P", &s.p), ("Q", &s.q), ("R", &s.r)] {
             assert!(min_eig(v) > 0.0, "{name} not > 0: {}", min_eig(v));
-            assert!((v - v.transpose()).norm_max() == 0.0, "{name} not symmetric");
+            assert!(
+                (v - v.transpose()).norm_max() == 0.0,
+                "{name} not symmetric"
+            );
         }
-        let m = m_matrix(sys.e.as_ref(), sys.f.as_ref(), s.delay, s.p.as_ref(), s.q.as_ref(), s.r.as_ref());
+        let m = m_matrix(
+            sys.e.as_ref(),
+            sys.f.as_ref(),
+            s.delay,
+            s.p.as_ref(),
+            s.q.as_ref(),
+            s.r.as_ref(),
+        );
         let top = -min_eig(&-&m);
         assert!(top < 0.0, "max eig M = {top}");
         // The margin claimed by the solver is consistent with the eigenvalues (to tolerance).
-        assert!(-top >= s.margin * 0.99 - 1e-8, "max eig M = {top}, margin {}", s.margin);
-        let tr: f64 = (0..s.p.nrows()).map(|i| s.p[(i, i)] + s.q[(i, i)] + s.r[(i, i)]).sum();
+        assert!(
+            -top >= s.margin * 0.99 - 1e-8,
+            "max eig M = {top}, margin {}",
+            s.margin
+        );
+        let tr: f64 = (0..s.p.nrows())
+            .map(|i| s.p[(i, i)] + s.q[(i, i)] + s.r[(i, i)])
+            .sum();
         assert!((tr - 1.0).abs() < 1e-6, "trace {tr}");
     }
 
@@ -316,15 +428,33 @@ mod tests {
         let sys = fig2_reduced();
         let s = feasible(&sys, 1.75);
         assert_certificate(&sys, &s);
-        assert!(matches!(solve(&sys, 1.80, &Eq66Settings::default()), Eq66Outcome::Infeasible { .. }));
+        assert!(matches!(
+            solve(&sys, 1.80, &Eq66Settings::default()),
+            Eq66Outcome::Infeasible { .. }
+        ));
     }
 
     #[test]
     fn m_matrix_matches_scalar_closed_form() {
         // N = 1: every block is a scalar product, written out by hand.
         let (e, f, tau, p, q, r) = (-2.0, 0.5, 0.7, 1.3, 0.4, 0.9);
-        let m = m_matrix(mat![[e]].as_ref(), mat![[f]].as_ref(), tau, mat![[p]].as_ref(), mat![[q]].as_ref(), mat![[r]].as_ref());
-        let want = [[2.0 * (e + f) * p + tau * e * r * e + q, p * f, tau * e * r * f], [f * p, -r / tau, 0.0], [tau * f * r * e, 0.0, tau * f * r * f - q]];
+        let m = m_matrix(
+            mat![[e]].as_ref(),
+            mat![[f]].as_ref(),
+            tau,
+            mat![[p]].as_ref(),
+            mat![[q]].as_ref(),
+            mat![[r]].as_ref(),
+        );
+        let want = [
+            [
+                2.0 * (e + f) * p + tau * e * r * e + q,
+                p * f,
+                tau * e * r * f,
+            ],
+            [f * p, -r / tau, 0.0],
+            [tau * f * r * e, 0.0, tau * f * r * f - q],
+        ];
         for i in 0..3 {
             for j in 0..3 {
                 assert!((m[(i, j)] - want[i][j]).abs() < 1e-15, "({i},{j})");
@@ -341,17 +471,45 @@ mod tests {
         let mut prob = Problem::new();
         let (p, q, r) = (prob.sym_var(n), prob.sym_var(n), prob.sym_var(n));
         let block = m_expr(&sys.e, &sys.f, 0.8, p, q, r);
-        let val = |k: usize| Mat::from_fn(n, n, |i, j| ((i + j + k) % 5) as f64 - 1.5 + (i * j) as f64 * 0.01);
+        let val = |k: usize| {
+            Mat::from_fn(n, n, |i, j| {
+                ((i + j + k) % 5) as f64 - 1.5 + (i * j) as f64 * 0.01
+            })
+        };
         let (pv, qv, rv) = (val(0), val(1), val(2));
-        let got = block.eval(&|v| if v == p { pv.clone() } else if v == q { qv.clone() } else { rv.clone() }, &|_| 0.0);
-        let want = m_matrix(sys.e.as_ref(), sys.f.as_ref(), 0.8, pv.as_ref(), qv.as_ref(), rv.as_ref());
+        let got = block.eval(
+            &|v| {
+                if v == p {
+                    pv.clone()
+                } else if v == q {
+                    qv.clone()
+                } else {
+                    rv.clone()
+                }
+            },
+            &|_| 0.0,
+        );
+        let want = m_matrix(
+            sys.e.as_ref(),
+            sys.f.as_ref(),
+            0.8,
+            pv.as_ref(),
+            qv.as_ref(),
+            rv.as_ref(),
+        );
         assert!((&got - &want).norm_max() < 1e-12);
     }
 
     #[test]
     fn invalid_delay_is_inconclusive_not_a_panic() {
-        assert!(matches!(solve(&classic(), 0.0, &Eq66Settings::default()), Eq66Outcome::Inconclusive { .. }));
-        assert!(matches!(solve(&classic(), f64::NAN, &Eq66Settings::default()), Eq66Outcome::Inconclusive { .. }));
+        assert!(matches!(
+            solve(&classic(), 0.0, &Eq66Settings::default()),
+            Eq66Outcome::Inconclusive { .. }
+        ));
+        assert!(matches!(
+            solve(&classic(), f64::NAN, &Eq66Settings::default()),
+            Eq66Outcome::Inconclusive { .. }
+        ));
     }
 
     #[test]

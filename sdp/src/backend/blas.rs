@@ -11,17 +11,39 @@ use std::os::raw::{c_char, c_int};
 ///
 /// Safety: `ptr` must point to at least `ld * (cols - 1) + rows` valid elements when both
 /// dimensions are positive.
-pub(crate) unsafe fn view<'a>(ptr: *const f64, rows: usize, cols: usize, ld: usize) -> MatRef<'a, f64> {
+pub(crate) unsafe fn view<'a>(
+    ptr: *const f64,
+    rows: usize,
+    cols: usize,
+    ld: usize,
+) -> MatRef<'a, f64> {
     if rows == 0 || cols == 0 {
-        return MatRef::from_raw_parts(std::ptr::NonNull::<f64>::dangling().as_ptr(), rows, cols, 1, 1);
+        return MatRef::from_raw_parts(
+            std::ptr::NonNull::<f64>::dangling().as_ptr(),
+            rows,
+            cols,
+            1,
+            1,
+        );
     }
     MatRef::from_raw_parts(ptr, rows, cols, 1, ld as isize)
 }
 
 /// Mutable counterpart of [`view`].
-pub(crate) unsafe fn view_mut<'a>(ptr: *mut f64, rows: usize, cols: usize, ld: usize) -> MatMut<'a, f64> {
+pub(crate) unsafe fn view_mut<'a>(
+    ptr: *mut f64,
+    rows: usize,
+    cols: usize,
+    ld: usize,
+) -> MatMut<'a, f64> {
     if rows == 0 || cols == 0 {
-        return MatMut::from_raw_parts_mut(std::ptr::NonNull::<f64>::dangling().as_ptr(), rows, cols, 1, 1);
+        return MatMut::from_raw_parts_mut(
+            std::ptr::NonNull::<f64>::dangling().as_ptr(),
+            rows,
+            cols,
+            1,
+            1,
+        );
     }
     MatMut::from_raw_parts_mut(ptr, rows, cols, 1, ld as isize)
 }
@@ -82,10 +104,20 @@ pub unsafe extern "C" fn dgemm_(
     let (ta, tb) = (ch(transa), ch(transb));
     let (m, n, k) = (*m, *n, *k);
     if !matches!(ta, b'N' | b'T') || !matches!(tb, b'N' | b'T') {
-        unsupported("dgemm", format!("transa = {}, transb = {}", ta as char, tb as char));
+        unsupported(
+            "dgemm",
+            format!("transa = {}, transb = {}", ta as char, tb as char),
+        );
     }
-    let (arows, brows) = (if ta == b'N' { m } else { k }, if tb == b'N' { k } else { n });
-    check_dims("dgemm", &[("m", m), ("n", n), ("k", k)], &[("lda", *lda, arows), ("ldb", *ldb, brows), ("ldc", *ldc, m)]);
+    let (arows, brows) = (
+        if ta == b'N' { m } else { k },
+        if tb == b'N' { k } else { n },
+    );
+    check_dims(
+        "dgemm",
+        &[("m", m), ("n", n), ("k", k)],
+        &[("lda", *lda, arows), ("ldb", *ldb, brows), ("ldc", *ldc, m)],
+    );
     let (m, n, k) = (m as usize, n as usize, k as usize);
     if m == 0 || n == 0 {
         return;
@@ -96,8 +128,16 @@ pub unsafe extern "C" fn dgemm_(
         scale(cm, beta);
         return;
     }
-    let am = if ta == b'N' { view(a, m, k, *lda as usize) } else { view(a, k, m, *lda as usize).transpose() };
-    let bm = if tb == b'N' { view(b, k, n, *ldb as usize) } else { view(b, n, k, *ldb as usize).transpose() };
+    let am = if ta == b'N' {
+        view(a, m, k, *lda as usize)
+    } else {
+        view(a, k, m, *lda as usize).transpose()
+    };
+    let bm = if tb == b'N' {
+        view(b, k, n, *ldb as usize)
+    } else {
+        view(b, n, k, *ldb as usize).transpose()
+    };
     let accum = if beta == 0.0 {
         Accum::Replace
     } else {
@@ -127,7 +167,10 @@ pub unsafe extern "C" fn dgemv_(
 ) {
     let t = ch(trans);
     if !matches!(t, b'N' | b'T') || *incx != 1 || *incy != 1 {
-        unsupported("dgemv", format!("trans = {}, incx = {}, incy = {}", t as char, *incx, *incy));
+        unsupported(
+            "dgemv",
+            format!("trans = {}, incx = {}, incy = {}", t as char, *incx, *incy),
+        );
     }
     check_dims("dgemv", &[("m", *m), ("n", *n)], &[("lda", *lda, *m)]);
     let (m, n) = (*m as usize, *n as usize);
@@ -137,7 +180,11 @@ pub unsafe extern "C" fn dgemv_(
         return;
     }
     let ys = std::slice::from_raw_parts_mut(y, ylen);
-    let xs = if xlen == 0 { &[][..] } else { std::slice::from_raw_parts(x, xlen) };
+    let xs = if xlen == 0 {
+        &[][..]
+    } else {
+        std::slice::from_raw_parts(x, xlen)
+    };
     let (alpha, beta) = (*alpha, *beta);
     for (i, yi) in ys.iter_mut().enumerate() {
         let mut acc = 0.0;
@@ -146,7 +193,11 @@ pub unsafe extern "C" fn dgemv_(
                 acc += if t == b'N' { am[(i, j)] } else { am[(j, i)] } * xj;
             }
         }
-        *yi = if beta == 0.0 { alpha * acc } else { alpha * acc + beta * *yi };
+        *yi = if beta == 0.0 {
+            alpha * acc
+        } else {
+            alpha * acc + beta * *yi
+        };
     }
 }
 
@@ -169,7 +220,10 @@ pub unsafe extern "C" fn dsymv_(
 ) {
     let u = ch(uplo);
     if !matches!(u, b'U' | b'L') || *incx != 1 || *incy != 1 {
-        unsupported("dsymv", format!("uplo = {}, incx = {}, incy = {}", u as char, *incx, *incy));
+        unsupported(
+            "dsymv",
+            format!("uplo = {}, incx = {}, incy = {}", u as char, *incx, *incy),
+        );
     }
     check_dims("dsymv", &[("n", *n)], &[("lda", *lda, *n)]);
     let n = *n as usize;
@@ -181,18 +235,36 @@ pub unsafe extern "C" fn dsymv_(
     let ys = std::slice::from_raw_parts_mut(y, n);
     let (alpha, beta) = (*alpha, *beta);
     let entry = |i: usize, j: usize| {
-        let (r, c) = if (u == b'U') == (i <= j) { (i, j) } else { (j, i) };
+        let (r, c) = if (u == b'U') == (i <= j) {
+            (i, j)
+        } else {
+            (j, i)
+        };
         am[(r, c)]
     };
     for (i, yi) in ys.iter_mut().enumerate() {
-        let acc: f64 = if alpha == 0.0 { 0.0 } else { (0..n).map(|j| entry(i, j) * xs[j]).sum() };
-        *yi = if beta == 0.0 { alpha * acc } else { alpha * acc + beta * *yi };
+        let acc: f64 = if alpha == 0.0 {
+            0.0
+        } else {
+            (0..n).map(|j| entry(i, j) * xs[j]).sum()
+        };
+        *yi = if beta == 0.0 {
+            alpha * acc
+        } else {
+            alpha * acc + beta * *yi
+        };
     }
 }
 
 /// Write `alpha * prod + beta * C` into the `uplo` triangle of C (the other triangle is not
 /// touched, as in BLAS).
-fn write_triangle(mut c: MatMut<'_, f64>, upper: bool, prod: MatRef<'_, f64>, alpha: f64, beta: f64) {
+fn write_triangle(
+    mut c: MatMut<'_, f64>,
+    upper: bool,
+    prod: MatRef<'_, f64>,
+    alpha: f64,
+    beta: f64,
+) {
     let n = c.nrows();
     for j in 0..n {
         let rows = if upper { 0..j + 1 } else { j..n };
@@ -222,20 +294,44 @@ pub unsafe extern "C" fn dsyrk_(
 ) {
     let (u, t) = (ch(uplo), ch(trans));
     if !matches!(u, b'U' | b'L') || !matches!(t, b'N' | b'T') {
-        unsupported("dsyrk", format!("uplo = {}, trans = {}", u as char, t as char));
+        unsupported(
+            "dsyrk",
+            format!("uplo = {}, trans = {}", u as char, t as char),
+        );
     }
     let arows = if t == b'N' { *n } else { *k };
-    check_dims("dsyrk", &[("n", *n), ("k", *k)], &[("lda", *lda, arows), ("ldc", *ldc, *n)]);
+    check_dims(
+        "dsyrk",
+        &[("n", *n), ("k", *k)],
+        &[("lda", *lda, arows), ("ldc", *ldc, *n)],
+    );
     let (n, k) = (*n as usize, *k as usize);
     if n == 0 {
         return;
     }
-    let am = if t == b'N' { view(a, n, k, *lda as usize) } else { view(a, k, n, *lda as usize).transpose() };
+    let am = if t == b'N' {
+        view(a, n, k, *lda as usize)
+    } else {
+        view(a, k, n, *lda as usize).transpose()
+    };
     let mut prod = Mat::<f64>::zeros(n, n);
     if k > 0 {
-        matmul(prod.as_mut(), Accum::Replace, am, am.transpose(), 1.0, Par::Seq);
+        matmul(
+            prod.as_mut(),
+            Accum::Replace,
+            am,
+            am.transpose(),
+            1.0,
+            Par::Seq,
+        );
     }
-    write_triangle(view_mut(c, n, n, *ldc as usize), u == b'U', prod.as_ref(), *alpha, *beta);
+    write_triangle(
+        view_mut(c, n, n, *ldc as usize),
+        u == b'U',
+        prod.as_ref(),
+        *alpha,
+        *beta,
+    );
 }
 
 /// `C <- alpha (A B^T + B A^T) + beta C` on the upper triangle (symmetric rank-2k update);
@@ -260,9 +356,16 @@ pub unsafe extern "C" fn dsyr2k_(
 ) {
     let (u, t) = (ch(uplo), ch(trans));
     if u != b'U' || t != b'N' {
-        unsupported("dsyr2k", format!("uplo = {}, trans = {} (only U, N)", u as char, t as char));
+        unsupported(
+            "dsyr2k",
+            format!("uplo = {}, trans = {} (only U, N)", u as char, t as char),
+        );
     }
-    check_dims("dsyr2k", &[("n", *n), ("k", *k)], &[("lda", *lda, *n), ("ldb", *ldb, *n), ("ldc", *ldc, *n)]);
+    check_dims(
+        "dsyr2k",
+        &[("n", *n), ("k", *k)],
+        &[("lda", *lda, *n), ("ldb", *ldb, *n), ("ldc", *ldc, *n)],
+    );
     let (n, k) = (*n as usize, *k as usize);
     if n == 0 {
         return;
@@ -271,10 +374,21 @@ pub unsafe extern "C" fn dsyr2k_(
     let bm = view(b, n, k, *ldb as usize);
     let mut prod = Mat::<f64>::zeros(n, n);
     if k > 0 {
-        matmul(prod.as_mut(), Accum::Replace, am, bm.transpose(), 1.0, Par::Seq);
+        matmul(
+            prod.as_mut(),
+            Accum::Replace,
+            am,
+            bm.transpose(),
+            1.0,
+            Par::Seq,
+        );
         matmul(prod.as_mut(), Accum::Add, bm, am.transpose(), 1.0, Par::Seq);
     }
-    write_triangle(view_mut(c, n, n, *ldc as usize), true, prod.as_ref(), *alpha, *beta);
+    write_triangle(
+        view_mut(c, n, n, *ldc as usize),
+        true,
+        prod.as_ref(),
+        *alpha,
+        *beta,
+    );
 }
-
-

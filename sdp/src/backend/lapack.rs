@@ -4,7 +4,9 @@
 //! workspace, so workspace queries (`lwork = -1`) answer 1.
 
 use super::blas::{view, view_mut};
-use faer::linalg::triangular_solve::{solve_lower_triangular_in_place, solve_upper_triangular_in_place};
+use faer::linalg::triangular_solve::{
+    solve_lower_triangular_in_place, solve_upper_triangular_in_place,
+};
 use faer::reborrow::{Reborrow, ReborrowMut};
 use faer::{Mat, Par, Side};
 use std::os::raw::{c_char, c_int};
@@ -120,7 +122,13 @@ pub unsafe extern "C" fn dsyevr_(
 /// # Safety
 /// LAPACK contract: valid pointers and dimensions.
 #[no_mangle]
-pub unsafe extern "C" fn dpotrf_(uplo: *const c_char, n: *const c_int, a: *mut f64, lda: *const c_int, info: *mut c_int) {
+pub unsafe extern "C" fn dpotrf_(
+    uplo: *const c_char,
+    n: *const c_int,
+    a: *mut f64,
+    lda: *const c_int,
+    info: *mut c_int,
+) {
     *info = if ch(uplo) != b'L' {
         -1
     } else if *n < 0 {
@@ -280,7 +288,17 @@ pub unsafe extern "C" fn dgesdd_(
         return;
     }
     let (mu, nu) = (mm as usize, nn as usize);
-    if !thin_svd_into(a, mu, nu, *lda as usize, s, u, *ldu as usize, vt, *ldvt as usize) {
+    if !thin_svd_into(
+        a,
+        mu,
+        nu,
+        *lda as usize,
+        s,
+        u,
+        *ldu as usize,
+        vt,
+        *ldvt as usize,
+    ) {
         *info = 1;
     }
 }
@@ -336,7 +354,17 @@ pub unsafe extern "C" fn dgesvd_(
         return;
     }
     let (mu, nu) = (mm as usize, nn as usize);
-    if !thin_svd_into(a, mu, nu, *lda as usize, s, u, *ldu as usize, vt, *ldvt as usize) {
+    if !thin_svd_into(
+        a,
+        mu,
+        nu,
+        *lda as usize,
+        s,
+        u,
+        *ldu as usize,
+        vt,
+        *ldvt as usize,
+    ) {
         *info = 1;
     }
 }
@@ -376,7 +404,9 @@ pub unsafe extern "C" fn dgesv_(
     let mut lu = view_mut(a, n, n, *lda as usize);
     let piv = std::slice::from_raw_parts_mut(ipiv, n);
     for kcol in 0..n {
-        let p = (kcol..n).max_by(|&i, &j| lu[(i, kcol)].abs().total_cmp(&lu[(j, kcol)].abs())).unwrap_or(kcol);
+        let p = (kcol..n)
+            .max_by(|&i, &j| lu[(i, kcol)].abs().total_cmp(&lu[(j, kcol)].abs()))
+            .unwrap_or(kcol);
         piv[kcol] = p as c_int + 1;
         if lu[(p, kcol)] == 0.0 {
             if *info == 0 {

@@ -24,7 +24,10 @@ macro_rules! f32_stub {
     };
 }
 
-f32_stub!(ssyevr_, a1, a2, a3, a4, a5, a6, a7, a8, a9, a10, a11, a12, a13, a14, a15, a16, a17, a18, a19, a20, a21);
+f32_stub!(
+    ssyevr_, a1, a2, a3, a4, a5, a6, a7, a8, a9, a10, a11, a12, a13, a14, a15, a16, a17, a18, a19,
+    a20, a21
+);
 f32_stub!(spotrf_, a1, a2, a3, a4, a5);
 f32_stub!(spotrs_, a1, a2, a3, a4, a5, a6, a7, a8);
 f32_stub!(sgesdd_, a1, a2, a3, a4, a5, a6, a7, a8, a9, a10, a11, a12, a13, a14);
