@@ -235,11 +235,19 @@ fn hand_built(
 }
 
 fn settings(kkt: KktSolver, chordal: bool) -> StrictSettings {
-    // The eq. 66 defaults of delaycert (Eq66Settings::default()).
+    // The eq. 66 defaults of delaycert (Eq66Settings::default()); `EQ66_TOL_GAP` and
+    // `EQ66_TOL_FEAS` override the tolerances for tuning experiments.
+    let env = |k: &str, d: f64| {
+        std::env::var(k)
+            .ok()
+            .and_then(|v| v.parse().ok())
+            .unwrap_or(d)
+    };
+    let (gap, feas) = (env("EQ66_TOL_GAP", 1e-7), env("EQ66_TOL_FEAS", 1e-8));
     let solver = SolverSettings {
-        tol_gap_abs: 1e-7,
-        tol_gap_rel: 1e-7,
-        tol_feas: 1e-8,
+        tol_gap_abs: gap,
+        tol_gap_rel: gap,
+        tol_feas: feas,
         max_iter: 100,
         kkt,
         chordal_decomposition: chordal,
