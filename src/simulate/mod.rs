@@ -350,6 +350,12 @@ pub fn simulate_fleet(
     if tau_min > 0.0 && tau_min < h {
         h = tau_min.max(h / 8.0);
     }
+    let lookback = coupling
+        .links
+        .iter()
+        .map(|l| l.profile.max_lookback())
+        .fold(0.0, f64::max)
+        + 2.0 * h;
     let mut breakpoints = Vec::new();
     for l in &coupling.links {
         l.profile.breakpoints(duration, &mut breakpoints);
@@ -464,7 +470,9 @@ pub fn simulate_fleet(
         Flow::Continue
     };
     observe(0.0, &x0);
-    let (steps, t_end) = dde::integrate(&mut *sys, &mut hist, duration, &control, |t, x, _| {
+    let (steps, t_end) = dde::integrate(&mut *sys, &mut hist, duration, &control, |t, x, hist| {
+        // Keep only the past a delay can reach (memory stays bounded for long or large runs).
+        hist.prune_before(t - lookback);
         observe(t, x)
     });
     drop(observe);

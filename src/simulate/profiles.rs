@@ -72,6 +72,19 @@ impl LinkProfile {
         }
     }
 
+    /// How far back in time this link can reach, s (the largest delay; for packet loss plus a
+    /// hold of 200 packet periods, beyond which the history is pruned and the oldest kept value
+    /// is used: the chance of 200 consecutive losses is `P^200`).
+    pub fn max_lookback(&self) -> f64 {
+        match self.spec {
+            DelayProfileSpec::Loss { period, .. } => self.nominal + 200.0 * period,
+            DelayProfileSpec::PerLink { period: None, .. } | DelayProfileSpec::Fixed(_) => {
+                self.fixed
+            }
+            ref spec => spec.max_delay(self.nominal),
+        }
+    }
+
     /// The delay `tau_ij(t)` at time `t` (for loss: the transport delay, without the hold).
     pub fn delay(&self, t: f64) -> f64 {
         match self.spec {
