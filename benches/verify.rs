@@ -60,6 +60,7 @@ fn main() {
             E: rows(&sys.e),
             F: rows(&sys.f),
             margin: sol.margin,
+            proven_margin: None,
         };
         let mut times = Vec::new();
         let mut outcome = None;

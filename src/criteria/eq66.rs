@@ -29,8 +29,13 @@ use sdp::{
 #[derive(Clone, Debug)]
 pub struct Eq66Settings {
     /// Smallest accepted margin t of the normalised problem (`tr P + tr Q + tr R = 1`).
-    /// Default 1e-7: 10 x `tol_feas`, so a claimed margin cannot be an artefact of the
-    /// feasibility tolerance; the exact `verify` proves every accepted certificate anyway.
+    /// Default 1e-9. The margin of eq. 66 falls steeply near the largest certifiable delay
+    /// (classic example: t = 6.6e-3 at 0.77, 1e-7 at 0.9927, 1e-9 at 0.9983), so a larger
+    /// threshold gives away reach: 1e-7 certifies 0.9927, 1e-9 certifies 0.9983 against the
+    /// independent CVXPY reference's 0.998. A small threshold cannot produce a false
+    /// certificate because `crate::criteria::certify` accepts a candidate only after
+    /// `crate::verify` has proven it in exact arithmetic (a candidate the proof refuses counts as
+    /// not certified).
     pub threshold: f64,
     /// Clarabel absolute and relative duality-gap tolerance. Default 1e-7.
     pub tol_gap: f64,
@@ -49,7 +54,7 @@ pub struct Eq66Settings {
 impl Default for Eq66Settings {
     fn default() -> Self {
         Eq66Settings {
-            threshold: 1e-7,
+            threshold: 1e-9,
             tol_gap: 1e-7,
             tol_feas: 1e-8,
             max_iter: 100,

@@ -5,5 +5,6 @@
 //! - [`search`]: bisection for the largest certifiable delay (feasibility is monotone in tau,
 //!   math.md section 4).
 
+pub mod certify;
 pub mod eq66;
 pub mod search;

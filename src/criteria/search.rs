@@ -8,11 +8,11 @@
 //! margin `tau*` is known it is the initial `upper`: no sound certificate reaches it, so that end
 //! of the bracket costs no solve.
 //!
-//! Each probe returns the solver's optimal strictness margin `t(tau)` (positive when feasible).
-//! Once both ends carry a value, the next probe is the regula-falsi point of the threshold
-//! crossing (Illinois variant), safeguarded by bisection whenever interpolation does not at
-//! least halve the bracket every two steps; this needs fewer solves than plain bisection while
-//! keeping its worst case.
+//! The search is plain bisection. Interpolating the solver's strictness margin `t(tau)` was
+//! tried (regula falsi, Illinois, secant and parabola through the proven points) and needed
+//! more solves than bisection on the Fig. 2 and classic examples (19-23 against 15): on the
+//! infeasible side the optimal margin is about 0 whatever the delay, and on the feasible side
+//! its slope keeps steepening up to the root, so every extrapolation overshoots.
 
 /// What one probe of the criterion at a delay found.
 #[derive(Clone, Debug, PartialEq)]
@@ -23,15 +23,10 @@ pub enum ProbeResult {
     /// Not certified. `margin` is the solver's optimum minus the acceptance threshold
     /// (non-positive) when known, used only to place the next probe.
     NotCertified { margin: Option<f64> },
-    /// The solver could not decide, even after a retry with tightened settings.
+    /// The solver could not decide, even after a retry with tightened settings. The search
+    /// treats the delay as not certified (which can only lower the certified delay, never
+    /// raise it) and records it, so the caller can tell a proven "no" from an undecided one.
     Inconclusive { detail: String },
-}
-
-/// Which end of the bracket a probe replaced.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-enum Side {
-    Lower,
-    Upper,
 }
 
 /// Settings of the bracket search.
@@ -75,8 +70,9 @@ pub struct SearchOutcome {
     pub probes: usize,
     /// Every probe in order: delay and result.
     pub trace: Vec<(f64, ProbeResult)>,
-    /// Set when a probe stayed inconclusive; the search stopped there.
-    pub inconclusive: Option<String>,
+    /// Probes that stayed inconclusive (delay, solver detail); each closed the bracket from
+    /// above without proving infeasibility.
+    pub inconclusive: Vec<(f64, String)>,
     /// True when the bracket closed to the tolerance.
     pub converged: bool,
 }
@@ -102,10 +98,8 @@ where
     };
     // Bracket ends with the margin value seen there (for interpolation).
     let mut lo = 0.0_f64;
-    let mut lo_margin: Option<f64> = None;
     let mut hi: f64;
-    let mut hi_margin: Option<f64> = None;
-    let mut inconclusive = None;
+    let mut inconclusive: Vec<(f64, String)> = Vec::new();
 
     match upper_bound {
         Some(u) if u.is_finite() && u > 0.0 => hi = u,
@@ -118,27 +112,25 @@ where
                     break;
                 }
                 match run(tau, &mut trace) {
-                    ProbeResult::Proven { margin } => {
+                    ProbeResult::Proven { .. } => {
                         lo = tau;
-                        lo_margin = Some(margin);
                         if tau >= settings.max_delay {
                             break;
                         }
                         tau = (2.0 * tau).min(settings.max_delay);
                     }
-                    ProbeResult::NotCertified { margin } => {
+                    ProbeResult::NotCertified { .. } => {
                         hi = tau;
-                        hi_margin = margin;
                         break;
                     }
                     ProbeResult::Inconclusive { detail } => {
                         hi = tau;
-                        inconclusive = Some(detail);
+                        inconclusive.push((tau, detail));
                         break;
                     }
                 }
             }
-            if lo >= settings.max_delay || inconclusive.is_some() {
+            if lo >= settings.max_delay {
                 let probes = trace.len();
                 return SearchOutcome {
                     lower: lo,
@@ -146,58 +138,26 @@ where
                     probes,
                     trace,
                     inconclusive,
-                    converged: lo >= settings.max_delay,
+                    converged: true,
                 };
             }
         }
     }
 
-    let width_ok =
-        |lo: f64, hi: f64| hi - lo <= settings.tolerance * hi.min(1.0) || hi <= settings.min_delay;
-    // Illinois bookkeeping: which end the previous probe replaced, and the bracket widths.
-    let mut prev: Option<Side> = None;
-    let mut widths: Vec<f64> = vec![hi - lo];
+    let tol_at = |hi: f64| settings.tolerance * hi.min(1.0);
+    let width_ok = |lo: f64, hi: f64| hi - lo <= tol_at(hi) || hi <= settings.min_delay;
     while !width_ok(lo, hi) && trace.len() < settings.max_probes {
-        let mid = 0.5 * (lo + hi);
-        let mut tau = mid;
-        if let (Some(fl), Some(fh)) = (lo_margin, hi_margin) {
-            // Regula falsi on the signed margin: f(lo) > 0 (proven), f(hi) <= 0.
-            if fl > 0.0 && fh < 0.0 {
-                let cand = lo + (hi - lo) * fl / (fl - fh);
-                // Safeguard: stay away from the ends and fall back to bisection when the
-                // bracket has not halved over the last two probes.
-                let n = widths.len();
-                let stalled = n >= 3 && widths[n - 1] > 0.5 * widths[n - 3];
-                if cand.is_finite() && !stalled {
-                    tau = cand.clamp(lo + 0.02 * (hi - lo), hi - 0.02 * (hi - lo));
-                }
-            }
-        }
+        let tau = 0.5 * (lo + hi);
         match run(tau, &mut trace) {
-            ProbeResult::Proven { margin } => {
-                lo = tau;
-                lo_margin = Some(margin);
-                if prev == Some(Side::Lower) {
-                    hi_margin = hi_margin.map(|m| 0.5 * m);
-                }
-                prev = Some(Side::Lower);
-            }
-            ProbeResult::NotCertified { margin } => {
-                hi = tau;
-                hi_margin = margin;
-                if prev == Some(Side::Upper) {
-                    lo_margin = lo_margin.map(|m| 0.5 * m);
-                }
-                prev = Some(Side::Upper);
-            }
+            ProbeResult::Proven { .. } => lo = tau,
+            ProbeResult::NotCertified { .. } => hi = tau,
             ProbeResult::Inconclusive { detail } => {
-                inconclusive = Some(detail);
-                break;
+                hi = tau;
+                inconclusive.push((tau, detail));
             }
         }
-        widths.push(hi - lo);
     }
-    let converged = width_ok(lo, hi) && inconclusive.is_none();
+    let converged = width_ok(lo, hi);
     let probes = trace.len();
     SearchOutcome {
         lower: lo,
@@ -213,18 +173,38 @@ where
 mod tests {
     use super::*;
 
-    /// A synthetic criterion: proven below `h`, with a margin that is linear, or curved, in tau.
+    /// Margins shaped like eq. 66's: linear or convex towards the threshold at `h`, and a
+    /// constant tiny negative value on the infeasible side.
     fn synthetic(h: f64, curved: bool) -> impl FnMut(f64) -> ProbeResult {
         move |tau| {
+            let x = (h - tau) / h;
             let m = if curved {
-                (h - tau) * (1.0 + 3.0 * tau) * 1e-3
+                1e-3 * x * (1.0 + 3.0 * x)
             } else {
-                (h - tau) * 1e-3
+                1e-3 * x
             };
             if tau < h {
                 ProbeResult::Proven { margin: m }
             } else {
-                ProbeResult::NotCertified { margin: Some(m) }
+                ProbeResult::NotCertified {
+                    margin: Some(-1e-7),
+                }
+            }
+        }
+    }
+
+    /// A concave margin (square-root shape) towards the threshold at `h`.
+    fn concave(h: f64) -> impl FnMut(f64) -> ProbeResult {
+        move |tau| {
+            let x = (h - tau) / h;
+            if tau < h {
+                ProbeResult::Proven {
+                    margin: 1e-3 * x.sqrt(),
+                }
+            } else {
+                ProbeResult::NotCertified {
+                    margin: Some(-1e-7),
+                }
             }
         }
     }
@@ -257,14 +237,21 @@ mod tests {
     }
 
     #[test]
-    fn interpolation_needs_fewer_probes_than_bisection() {
-        // Plain bisection from [0, 2.5508] to 1e-4 needs ceil(log2(2.5508 / 1e-4)) = 15 probes.
-        let out = largest_certified_delay(
-            Some(2.5508),
-            &SearchSettings::default(),
-            synthetic(1.7693, true),
-        );
-        assert!(out.probes < 15, "{} probes: {:?}", out.probes, out.trace);
+    fn bisection_needs_log2_of_the_bracket_over_the_tolerance() {
+        // ceil(log2(2.5508 / 1e-4)) = 15 probes whatever the margin's shape.
+        let s = SearchSettings::default();
+        for out in [
+            largest_certified_delay(Some(2.5508), &s, synthetic(1.7693, false)),
+            largest_certified_delay(Some(2.5508), &s, synthetic(1.7693, true)),
+            largest_certified_delay(Some(2.5508), &s, concave(1.7693)),
+        ] {
+            assert!(
+                out.converged && out.probes == 15,
+                "{} probes: {:?}",
+                out.probes,
+                out.trace
+            );
+        }
     }
 
     #[test]
@@ -313,7 +300,7 @@ mod tests {
     }
 
     #[test]
-    fn an_inconclusive_probe_stops_the_search_and_keeps_the_proven_end() {
+    fn an_inconclusive_probe_closes_the_bracket_from_above_and_is_recorded() {
         let probe = |tau: f64| {
             if tau < 0.6 {
                 ProbeResult::Proven { margin: 1.0 }
@@ -326,8 +313,9 @@ mod tests {
             }
         };
         let out = largest_certified_delay(Some(2.0), &SearchSettings::default(), probe);
-        assert!(out.inconclusive.is_some());
-        assert!(!out.converged);
-        assert!(out.lower < 0.6);
+        assert!(!out.inconclusive.is_empty());
+        assert!(out.inconclusive.iter().all(|(t, _)| (0.6..0.9).contains(t)));
+        assert!(out.converged);
+        assert!(out.lower < 0.6 && out.upper >= 0.6);
     }
 }

@@ -62,6 +62,12 @@ pub struct SearchInfo {
     pub tolerance: f64,
     /// Number of SDP solves.
     pub solves: usize,
+    /// Delays where the solver stayed undecided after a retry (treated as not certified).
+    #[serde(default)]
+    pub undecided: Vec<f64>,
+    /// Delays where the solver claimed feasibility but the exact check refused the matrices.
+    #[serde(default)]
+    pub refused: Vec<f64>,
 }
 
 /// Everything `verify` needs to re-check an eq. 66 certificate.
@@ -82,6 +88,10 @@ pub struct Certificate {
     pub F: Rows,
     /// Strictness margin t the solver reported (`P, Q, R >= t I`, `M <= -t I`, normalised).
     pub margin: f64,
+    /// Rigorous lower bound of the smallest eigenvalue of P, Q, R and -M, proven in exact
+    /// arithmetic by `verify` when the report was written.
+    #[serde(default)]
+    pub proven_margin: Option<f64>,
 }
 
 /// The exact delay margin (`delay_margin` is a number, `"inf"`, or null).

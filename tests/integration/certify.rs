@@ -1,1 +1,455 @@
-//! Integration tests for `certify`.
+//! Integration tests for `certify`: published values, soundness, the CI gate, the report.
+//!
+//! Reference values and their provenance:
+//! - classic `E = [[-2,0],[0,-0.9]], F = [[-1,0],[-1,-1]]`: eq. 66 certifies about 0.998 (an
+//!   independent CVXPY + Clarabel bisection, math.md section 7); exact margin
+//!   `arccos(-0.9) / sqrt(0.19) = 6.1725813712` (Gu, Kharitonov & Chen 2003, p. 192).
+//! - Fig. 2 graph of Tao et al. (2025) with eta1 = 0.73, eta2 = 1.02, b = 0.8, reduced
+//!   coordinates: about 1.77 s certified, about 2.55 s exact (math.md section 7).
+
+use crate::common::{run, tempdir, topology, write};
+use delaycert::report::Report;
+
+fn report_of(stdout: &str) -> Report {
+    serde_json::from_str(stdout)
+        .unwrap_or_else(|e| panic!("stdout is not a report ({e}):\n{stdout}"))
+}
+
+fn certify_json(file: &str, extra: &[&str]) -> (i32, Report, String) {
+    let path = topology(file);
+    let mut args = vec![
+        "certify".to_string(),
+        path.display().to_string(),
+        "--format".into(),
+        "json".into(),
+    ];
+    args.extend(extra.iter().map(|s| s.to_string()));
+    let r = run(&args);
+    assert!(
+        r.code != 2,
+        "certify {file} {extra:?} failed with exit 2: {}",
+        r.stderr
+    );
+    (r.code, report_of(&r.stdout), r.stderr)
+}
+
+fn exact_margin(r: &Report) -> f64 {
+    r.exact.delay_margin.as_f64().expect("finite exact margin")
+}
+
+#[test]
+fn classic_2x2_certifies_about_0_998() {
+    let (code, r, _) = certify_json("classic-2x2.json", &[]);
+    assert_eq!(code, 0);
+    assert_eq!(r.verdict, "certified");
+    // CVXPY reference: 0.998 (4th digit limited by solver accuracy).
+    assert!(
+        (0.995..=0.9985).contains(&r.certified_delay),
+        "certified {}",
+        r.certified_delay
+    );
+    assert!((exact_margin(&r) - 6.1725813712).abs() < 1e-6);
+    let cons = r.conservatism.unwrap();
+    assert!((cons - r.certified_delay / 6.1725813712).abs() < 1e-6);
+}
+
+#[test]
+fn fig2_certifies_about_1_77_and_is_cross_checked() {
+    let (code, r, _) = certify_json("tao2025-fig2.json", &[]);
+    assert_eq!(code, 0, "{r:?}");
+    assert_eq!(r.system.state_dim, 11);
+    assert!(
+        (1.76..=1.78).contains(&r.certified_delay),
+        "certified {}",
+        r.certified_delay
+    );
+    let tau_star = exact_margin(&r);
+    assert!((2.54..=2.56).contains(&tau_star), "exact {tau_star}");
+    assert!(r.certified_delay < tau_star);
+    assert!(r.search.upper - r.search.lower <= 1e-4 + 1e-12);
+    // Cross-checks: converges at the certified delay, diverges at 1.05 x the exact margin.
+    assert_eq!(r.crosscheck.len(), 2);
+    let (at_cert, above) = (&r.crosscheck[0], &r.crosscheck[1]);
+    assert!(at_cert.converged && at_cert.decay_rate < 0.0);
+    assert!(!above.converged && above.decay_rate > 0.0);
+    assert!((above.delay - 1.05 * tau_star).abs() < 1e-9);
+    // The measured rates agree with the rightmost characteristic root there.
+    for c in &r.crosscheck {
+        let root = c.rightmost_root_real.expect("rightmost root reported");
+        assert!(
+            (c.decay_rate - root).abs() <= 0.1 * root.abs() + 1e-3,
+            "{c:?}"
+        );
+    }
+}
+
+#[test]
+fn paper_formulation_is_infeasible_and_says_why() {
+    let r = run([
+        "certify",
+        topology("tao2025-fig2.json").to_str().unwrap(),
+        "--formulation",
+        "paper",
+    ]);
+    assert_eq!(r.code, 1, "{}\n{}", r.stdout, r.stderr);
+    assert!(r.stdout.contains("singular"), "{}", r.stdout);
+    assert!(r.stdout.contains("L 1 = 0"), "{}", r.stdout);
+    assert!(r.stdout.contains("not-certified"));
+    let (_, rep, _) = certify_json("tao2025-fig2.json", &["--formulation", "paper"]);
+    assert_eq!(rep.certified_delay, 0.0);
+    assert!(rep.certificate.is_none());
+    assert_eq!(rep.system.state_dim, 12);
+    assert!(!rep.system.delay_free_stable);
+}
+
+#[test]
+fn certificate_is_verified_at_its_delay_and_below() {
+    let dir = tempdir("certify-verify");
+    let report = dir.join("fig2.json");
+    let r = run([
+        "certify",
+        topology("tao2025-fig2.json").to_str().unwrap(),
+        "--report",
+        report.to_str().unwrap(),
+        "--no-simulation",
+    ]);
+    assert_eq!(r.code, 0, "{}", r.stderr);
+    let rep: Report = serde_json::from_str(&std::fs::read_to_string(&report).unwrap()).unwrap();
+    let h = rep.certified_delay;
+    assert!(r.stdout.contains(report.to_str().unwrap()));
+    for at in [h, 0.9 * h, 0.5 * h, 0.1 * h, 1e-3] {
+        let v = run([
+            "verify",
+            report.to_str().unwrap(),
+            "--at",
+            &format!("{at}"),
+            "--format",
+            "json",
+        ]);
+        assert_eq!(v.code, 0, "verify at {at}: {}{}", v.stdout, v.stderr);
+        let j: serde_json::Value = serde_json::from_str(&v.stdout).unwrap();
+        assert_eq!(j["valid"], true);
+    }
+    // Well above the exact margin the same matrices cannot be a proof.
+    let v = run(["verify", report.to_str().unwrap(), "--at", "3.0"]);
+    assert_eq!(v.code, 1, "{}", v.stdout);
+}
+
+#[test]
+fn gate_passes_and_fails_with_one_clear_line() {
+    let file = topology("tao2025-fig2.json");
+    let f = file.to_str().unwrap();
+    let ok = run(["certify", f, "--require-delay", "1.2", "--no-simulation"]);
+    assert_eq!(ok.code, 0, "{}", ok.stderr);
+    assert!(ok.stdout.contains("PASS: certified delay"), "{}", ok.stdout);
+    let bad = run(["certify", f, "--require-delay", "2.0", "--no-simulation"]);
+    assert_eq!(bad.code, 1);
+    let line = bad
+        .stdout
+        .lines()
+        .find(|l| l.contains("FAIL:"))
+        .expect("a FAIL line");
+    assert!(
+        line.contains("below the required 2.0000 s") && line.contains("short by"),
+        "{line}"
+    );
+    // Weaker gains through the override lose margin: eta1 larger means less delay tolerated.
+    let (_, base, _) = certify_json(
+        "tao2025-fig2.json",
+        &["--no-simulation", "--tolerance", "1e-3"],
+    );
+    let (_, stiff, _) = certify_json(
+        "tao2025-fig2.json",
+        &["--no-simulation", "--tolerance", "1e-3", "--eta1", "1.5"],
+    );
+    assert!(
+        stiff.certified_delay < base.certified_delay,
+        "{} vs {}",
+        stiff.certified_delay,
+        base.certified_delay
+    );
+    assert!(stiff.settings["overrides"]["eta1"] == 1.5);
+    // A pinning array of the wrong length is a usage error naming the flag.
+    let wrong = run(["certify", f, "--pinning", "0.8,0.8"]);
+    assert_eq!(wrong.code, 2);
+    assert!(wrong.stderr.contains("--pinning"), "{}", wrong.stderr);
+}
+
+#[test]
+fn junit_output_has_a_failure_when_the_requirement_is_missed() {
+    let f = topology("tao2025-fig2.json");
+    let r = run([
+        "certify",
+        f.to_str().unwrap(),
+        "--require-delay",
+        "2.0",
+        "--format",
+        "junit",
+        "--no-simulation",
+    ]);
+    assert_eq!(r.code, 1);
+    assert!(r.stdout.starts_with("<?xml"));
+    assert!(r.stdout.contains(r#"<testcase classname="delaycert."#));
+    assert!(
+        r.stdout.contains(r#"name="certified delay &gt;= 2 s""#),
+        "{}",
+        r.stdout
+    );
+    assert!(r.stdout.contains(r#"<failure type="requirement-not-met""#));
+    let ok = run([
+        "certify",
+        f.to_str().unwrap(),
+        "--require-delay",
+        "1.0",
+        "--format",
+        "junit",
+        "--no-simulation",
+    ]);
+    assert_eq!(ok.code, 0);
+    assert!(ok.stdout.contains(r#"failures="0""#) && !ok.stdout.contains("<failure"));
+}
+
+#[test]
+fn requirement_from_the_file_is_used() {
+    // tao2025-case2-diamond.json states delay.required = 1.2 s.
+    let (_, r, _) = certify_json(
+        "tao2025-case2-diamond.json",
+        &["--no-simulation", "--tolerance", "1e-3"],
+    );
+    let req = r.requirement.expect("delay.required from the file");
+    assert_eq!(req.delay, 1.2);
+    assert_eq!(req.met, r.certified_delay >= 1.2);
+}
+
+#[test]
+fn bad_usage_exits_2_naming_the_flag() {
+    let f = topology("tao2025-fig2.json");
+    for (flag, value) in [
+        ("--tolerance", "0"),
+        ("--require-delay", "-1"),
+        ("--eta1", "-0.5"),
+        ("--max-delay", "nan"),
+    ] {
+        let r = run([
+            "certify".to_string(),
+            f.display().to_string(),
+            format!("{flag}={value}"),
+        ]);
+        assert_eq!(r.code, 2, "{flag} {value}: {}", r.stderr);
+        let named = r.stderr.contains(flag) || r.stderr.contains(&flag[2..]);
+        assert!(named, "{flag}: {}", r.stderr);
+        assert!(!r.stderr.contains("panicked"));
+    }
+    let missing = run(["certify", "no/such/file.json"]);
+    assert_eq!(missing.code, 2);
+    assert!(missing.stderr.contains("no/such/file.json"));
+}
+
+#[test]
+fn general_system_rejects_gain_overrides() {
+    let r = run([
+        "certify",
+        topology("classic-2x2.json").to_str().unwrap(),
+        "--eta1",
+        "1",
+    ]);
+    assert_eq!(r.code, 2);
+    assert!(r.stderr.contains("--eta1"));
+}
+
+#[test]
+fn report_is_deterministic_apart_from_timing() {
+    let strip = |s: &str| {
+        let mut v: serde_json::Value = serde_json::from_str(s).unwrap();
+        v.as_object_mut().unwrap().remove("timing_ms");
+        v
+    };
+    let f = topology("tao2025-fig2.json");
+    let a = run(["certify", f.to_str().unwrap(), "--format", "json"]);
+    let b = run(["certify", f.to_str().unwrap(), "--format", "json"]);
+    assert_eq!(strip(&a.stdout), strip(&b.stdout));
+    let ra = report_of(&a.stdout);
+    assert_eq!(ra.schema, "delaycert.report/1");
+    assert_eq!(ra.input.sha256.len(), 64);
+}
+
+#[test]
+fn an_unstable_system_is_not_certified() {
+    let dir = tempdir("certify-unstable");
+    let p = write(
+        &dir,
+        "u.json",
+        r#"{"name": "unstable", "system": {"E": [[0.1, 0], [0, -1]], "F": [[0, 0], [0, 0]]}}"#,
+    );
+    let r = run(["certify", p.to_str().unwrap(), "--format", "json"]);
+    assert_eq!(r.code, 1, "{}", r.stderr);
+    let rep = report_of(&r.stdout);
+    assert_eq!(rep.verdict, "not-certified");
+    assert!(rep.exact.delay_margin.is_null());
+    assert_eq!(rep.search.solves, 0);
+}
+
+/// A small deterministic generator (SplitMix64) so the random study is reproducible.
+struct Rng(u64);
+
+impl Rng {
+    fn next(&mut self) -> f64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
+    }
+    fn range(&mut self, a: f64, b: f64) -> f64 {
+        a + (b - a) * self.next()
+    }
+    fn below(&mut self, n: usize) -> usize {
+        ((self.next() * n as f64) as usize).min(n - 1)
+    }
+}
+
+/// Soundness on 200 random stable systems: the search runs WITHOUT the exact margin as its
+/// upper bracket (doubling instead), so only the solver's strictness threshold and the exact
+/// proof stand between it and a false certificate; the result must never exceed the exact margin.
+#[test]
+fn soundness_on_200_random_stable_systems() {
+    use delaycert::criteria::certify::{certify, CertifySettings, Criterion, KnownBound};
+    use delaycert::model::closed_loop::closed_loop;
+    use delaycert::model::{DelaySystem, Fleet, Formulation};
+    use delaycert::spectral::{delay_margin, DelayMargin, MarginSettings};
+    use faer::Mat;
+
+    let mut rng = Rng(0x5EED_2025);
+    let mut systems: Vec<(String, DelaySystem)> = Vec::new();
+    // 120 general systems of size 2..8: E random and shifted, F random.
+    while systems.len() < 120 {
+        let n = 2 + rng.below(7);
+        let shift = rng.range(0.5, 3.0);
+        let scale_f = rng.range(0.2, 1.5);
+        let e = Mat::<f64>::from_fn(n, n, |i, j| {
+            rng.range(-1.0, 1.0) - if i == j { shift } else { 0.0 }
+        });
+        let f = Mat::<f64>::from_fn(n, n, |_, _| {
+            scale_f * rng.range(-1.0, 1.0) / (n as f64).sqrt()
+        });
+        systems.push((
+            format!("general-{}", systems.len()),
+            DelaySystem {
+                e,
+                f,
+                formulation: Formulation::General,
+            },
+        ));
+    }
+    // 80 random formations of 2..5 ships: a directed ring plus random extra edges, random gains.
+    while systems.len() < 200 {
+        let n = 2 + rng.below(4);
+        let mut a = Mat::<f64>::zeros(n, n);
+        for i in 0..n {
+            a[((i + 1) % n, i)] = rng.range(0.3, 2.0);
+        }
+        for _ in 0..n {
+            let (i, j) = (rng.below(n), rng.below(n));
+            if i != j {
+                a[(i, j)] = rng.range(0.3, 2.0);
+            }
+        }
+        let (eta1, eta2) = (rng.range(0.2, 2.0), rng.range(0.3, 2.5));
+        let pinning: Vec<f64> = (0..n)
+            .map(|i| {
+                if i == 0 || rng.next() < 0.5 {
+                    rng.range(0.2, 1.5)
+                } else {
+                    0.0
+                }
+            })
+            .collect();
+        let fleet = Fleet::from_adjacency(a, eta1, eta2, pinning).expect("valid random fleet");
+        systems.push((
+            format!("fleet-{}", systems.len()),
+            closed_loop(&fleet, Formulation::Reduced),
+        ));
+    }
+
+    let mut settings = CertifySettings::default();
+    settings.search.tolerance = 1e-2;
+    let mut certified_count = 0;
+    for (name, sys) in &systems {
+        let m = delay_margin(sys, &MarginSettings::default()).expect("margin");
+        let bound = match m.delay_margin {
+            DelayMargin::Unstable => KnownBound::DelayFreeUnstable,
+            DelayMargin::Finite(t) => {
+                settings.search.max_delay = 4.0 * t;
+                KnownBound::Unbounded
+            }
+            DelayMargin::Infinite => {
+                settings.search.max_delay = 20.0;
+                KnownBound::Unbounded
+            }
+        };
+        let c = certify(sys, Criterion::Eq66, bound, &settings);
+        let h = c.certified_delay();
+        assert!(h >= 0.0, "{name}: negative certified delay {h}");
+        if let DelayMargin::Finite(t) = m.delay_margin {
+            assert!(h < t, "{name}: certified {h} exceeds the exact margin {t}");
+        }
+        if matches!(m.delay_margin, DelayMargin::Unstable) {
+            assert_eq!(h, 0.0, "{name}: certified a system unstable without delay");
+        }
+        if let Some(cert) = &c.certificate {
+            assert!(cert.proof.valid);
+            certified_count += 1;
+        }
+    }
+    // The study must exercise the certificate path, not only the trivial cases.
+    assert!(
+        certified_count >= 100,
+        "only {certified_count} of 200 systems certified"
+    );
+}
+
+/// Regression (math.md section 7): with a strictness margin of 1e-10 and trusting only the
+/// solver's status, a bisection accepted a delay above the exact margin. Here even with the
+/// acceptance threshold lowered to 1e-10, nothing above what the matrices prove is accepted.
+#[test]
+fn tiny_strictness_margin_cannot_produce_a_false_certificate() {
+    use delaycert::criteria::certify::{certify, CertifySettings, Criterion, KnownBound};
+    use delaycert::criteria::eq66::{solve, Eq66Outcome};
+    use delaycert::model::{DelaySystem, Formulation};
+    use delaycert::verify::verify_matrices;
+    use faer::mat;
+
+    let sys = DelaySystem {
+        e: mat![[-2.0, 0.0], [0.0, -0.9]],
+        f: mat![[-1.0, 0.0], [-1.0, -1.0]],
+        formulation: Formulation::General,
+    };
+    let mut settings = CertifySettings::default();
+    settings.eq66.threshold = 1e-10;
+    // Above the eq. 66 supremum (about 0.998): whatever the solver returns must not be proven.
+    for tau in [1.0, 1.2, 3.0, 6.2, 7.0] {
+        if let Eq66Outcome::Feasible(sol) = solve(&sys, tau, &settings.eq66) {
+            let proof = verify_matrices(
+                sys.e.as_ref(),
+                sys.f.as_ref(),
+                tau,
+                sol.p.as_ref(),
+                sol.q.as_ref(),
+                sol.r.as_ref(),
+            )
+            .unwrap();
+            assert!(
+                !proof.valid,
+                "a certificate above the eq. 66 supremum was proven at tau = {tau}"
+            );
+        }
+    }
+    settings.search.max_delay = 50.0;
+    let c = certify(&sys, Criterion::Eq66, KnownBound::Unbounded, &settings);
+    assert!(
+        c.certified_delay() < 1.0,
+        "certified {}",
+        c.certified_delay()
+    );
+    assert!(c.certified_delay() < 6.1725813712);
+}

@@ -7,5 +7,6 @@ mod certify;
 mod inspect;
 mod margin;
 mod model;
+mod reports;
 mod simulate;
 mod verify;

@@ -45,6 +45,7 @@ fn certificate(sys: &DelaySystem, tau: f64) -> Certificate {
             E: rows(&sys.e),
             F: rows(&sys.f),
             margin: s.margin,
+            proven_margin: None,
         },
         other => panic!("eq. 66 at tau = {tau} should be feasible: {other:?}"),
     }
@@ -341,6 +342,8 @@ fn report_json(cert: Option<Certificate>, certified_delay: f64) -> String {
             upper: certified_delay,
             tolerance: 1e-4,
             solves: 1,
+            undecided: vec![],
+            refused: vec![],
         },
         verdict: if cert.is_some() {
             "certified".into()

@@ -42,7 +42,12 @@ where
     I: IntoIterator<Item = S>,
     S: AsRef<std::ffi::OsStr>,
 {
-    Command::new(bin()).current_dir(root()).args(args).output().expect("spawn delaycert").into()
+    Command::new(bin())
+        .current_dir(root())
+        .args(args)
+        .output()
+        .expect("spawn delaycert")
+        .into()
 }
 
 /// A fresh temporary directory under the target dir, unique per test name.
