@@ -231,12 +231,15 @@ fn compute(args: &CertifyArgs) -> Result<Run, CliError> {
     let exact_ms = t0.elapsed().as_secs_f64() * 1e3;
     let margin = match margin {
         Ok(m) => Some(m),
+        // Not Hurwitz at tau = 0 (e.g. the paper's coordinates): there is no margin to compute.
+        Err(_) if !summary.delay_free_stable => None,
         Err(e) => {
             eprintln!("warning: exact delay margin not computed ({e}); the search is bracketed by --max-delay instead");
             None
         }
     };
     let bound = match margin.as_ref().map(|m| &m.delay_margin) {
+        _ if !summary.delay_free_stable => KnownBound::DelayFreeUnstable,
         Some(DelayMargin::Finite(t)) => KnownBound::ExactMargin(*t),
         Some(DelayMargin::Unstable) => KnownBound::DelayFreeUnstable,
         Some(DelayMargin::Infinite) | None => KnownBound::Unbounded,
@@ -533,6 +536,12 @@ fn text(run: &Run, report_path: Option<&str>) -> String {
             let _ = writeln!(s, "  exact        stable for every constant delay (no crossing of the imaginary axis)");
         }
         Some(DelayMargin::Unstable) => {
+            let _ = writeln!(
+                s,
+                "  exact        unstable without delay (E + F not Hurwitz): no delay is tolerated"
+            );
+        }
+        None if !sys.delay_free_stable => {
             let _ = writeln!(
                 s,
                 "  exact        unstable without delay (E + F not Hurwitz): no delay is tolerated"

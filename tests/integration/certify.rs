@@ -100,6 +100,18 @@ fn paper_formulation_is_infeasible_and_says_why() {
     assert!(rep.certificate.is_none());
     assert_eq!(rep.system.state_dim, 12);
     assert!(!rep.system.delay_free_stable);
+    // And the SDP itself agrees at every delay tried (math.md section 2 checked the same delays).
+    use delaycert::criteria::eq66::{solve, Eq66Outcome, Eq66Settings};
+    use delaycert::model::{topology::load, Formulation};
+    let topo = load(topology("tao2025-fig2.json").to_str().unwrap()).unwrap();
+    let sys = topo.system(Formulation::Paper).unwrap();
+    for tau in [1e-4, 0.1, 0.5, 1.0] {
+        let out = solve(&sys, tau, &Eq66Settings::default());
+        assert!(
+            !matches!(out, Eq66Outcome::Feasible(_)),
+            "paper form feasible at {tau}: {out:?}"
+        );
+    }
 }
 
 #[test]
