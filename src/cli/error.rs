@@ -31,7 +31,10 @@ pub enum CliError {
     /// Bad command-line usage (message names the flag and the fix).
     Usage(String),
     /// A file could not be read or written.
-    Io { path: String, source: std::io::Error },
+    Io {
+        path: String,
+        source: std::io::Error,
+    },
     /// The numerics could not decide (exit 3).
     Inconclusive(String),
 }

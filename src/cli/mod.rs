@@ -18,7 +18,8 @@ use std::process::ExitCode;
 
 pub use error::CliError;
 
-const EXIT_CODES: &str = "Exit codes: 0 success/certified, 1 a valid \"no\" (not certified, requirement not met, \
+const EXIT_CODES: &str =
+    "Exit codes: 0 success/certified, 1 a valid \"no\" (not certified, requirement not met, \
 certificate rejected), 2 bad input or usage, 3 numerically inconclusive.";
 
 /// delaycert: how much communication delay a multi-ship formation controller survives, with proof.
