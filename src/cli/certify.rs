@@ -92,6 +92,9 @@ pub struct CertifyArgs {
     /// trades solves for reach, never soundness.
     #[arg(long, value_name = "T")]
     pub strictness: Option<f64>,
+    /// SDP solves run at once in each bracketing round (k-section); 1 is plain bisection.
+    #[arg(long, value_name = "K", default_value_t = 2)]
+    pub parallel: usize,
     /// Show the SDP solver's log on stderr.
     #[arg(long)]
     pub verbose: bool,
@@ -152,6 +155,12 @@ fn validate_args(args: &CertifyArgs) -> Result<(), CliError> {
     };
     positive("--tolerance", args.tolerance)?;
     positive("--max-delay", args.max_delay)?;
+    if !(1..=16).contains(&args.parallel) {
+        return Err(CliError::Usage(format!(
+            "--parallel must be between 1 and 16, got {}",
+            args.parallel
+        )));
+    }
     if let Some(t) = args.strictness {
         if !(t.is_finite() && t > 0.0 && t < 1.0) {
             return Err(CliError::Usage(format!(
@@ -250,6 +259,7 @@ fn compute(args: &CertifyArgs) -> Result<Run, CliError> {
     settings.search.tolerance = args.tolerance;
     settings.search.max_delay = args.max_delay;
     settings.eq66.verbose = args.verbose;
+    settings.search.parallel = args.parallel;
     if let Some(t) = args.strictness {
         settings.eq66.threshold = t;
     }

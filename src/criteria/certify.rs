@@ -10,6 +10,8 @@ use super::eq66::{self, Eq66Outcome, Eq66Settings, Eq66Solution};
 use super::search::{largest_certified_delay, ProbeResult, SearchOutcome, SearchSettings};
 use crate::model::DelaySystem;
 use crate::verify::{verify_matrices, VerifyOutcome};
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::Mutex;
 
 /// The stability criteria delaycert knows.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
@@ -59,6 +61,7 @@ impl CertifySettings {
                 "initial_guess": self.search.initial_guess,
                 "max_probes": self.search.max_probes,
                 "min_delay": self.search.min_delay,
+                "parallel": self.search.parallel,
             },
             "eq66": self.eq66.to_json(),
             "retries": self.retries,
@@ -126,7 +129,7 @@ pub fn certify(
     bound: KnownBound,
     settings: &CertifySettings,
 ) -> Certification {
-    certify_with_progress(sys, criterion, bound, settings, &mut |_, _, _| {})
+    certify_with_progress(sys, criterion, bound, settings, &|_, _, _| {})
 }
 
 /// [`certify`], calling `progress(probe_number, delay, result)` after every probe (for a
@@ -136,23 +139,33 @@ pub fn certify_with_progress(
     criterion: Criterion,
     bound: KnownBound,
     settings: &CertifySettings,
-    progress: &mut dyn FnMut(usize, f64, &ProbeResult),
+    progress: &(dyn Fn(usize, f64, &ProbeResult) + Sync),
 ) -> Certification {
     let Criterion::Eq66 = criterion;
-    let mut best: Option<ProvenCertificate> = None;
-    let mut rejections = Vec::new();
-    let mut count = 0usize;
-    let mut probe = |tau: f64| -> ProbeResult {
-        let r = probe_once(sys, tau, settings, &mut best, &mut rejections);
-        count += 1;
-        progress(count, tau, &r);
+    // Probes may run on several threads at once (k-section): shared state behind a lock.
+    let found: Mutex<(Option<ProvenCertificate>, Vec<Rejection>)> = Mutex::new((None, Vec::new()));
+    let count = AtomicUsize::new(0);
+    let probe = |tau: f64| -> ProbeResult {
+        let (r, proven, rejection) = probe_once(sys, tau, settings);
+        {
+            let mut guard = found.lock().expect("probe state");
+            if let Some(p) = proven {
+                if guard
+                    .0
+                    .as_ref()
+                    .is_none_or(|b| b.solution.delay < p.solution.delay)
+                {
+                    guard.0 = Some(p);
+                }
+            }
+            guard.1.extend(rejection);
+        }
+        progress(count.fetch_add(1, Ordering::Relaxed) + 1, tau, &r);
         r
     };
     let search = match bound {
-        KnownBound::ExactMargin(m) => {
-            largest_certified_delay(Some(m), &settings.search, &mut probe)
-        }
-        KnownBound::Unbounded => largest_certified_delay(None, &settings.search, &mut probe),
+        KnownBound::ExactMargin(m) => largest_certified_delay(Some(m), &settings.search, probe),
+        KnownBound::Unbounded => largest_certified_delay(None, &settings.search, probe),
         KnownBound::DelayFreeUnstable => SearchOutcome {
             lower: 0.0,
             upper: 0.0,
@@ -162,74 +175,60 @@ pub fn certify_with_progress(
             converged: true,
         },
     };
+    let (certificate, mut rejections) = found.into_inner().expect("probe state");
+    // Threads finish in any order; keep the report deterministic.
+    rejections.sort_by(|a, b| a.delay.total_cmp(&b.delay));
     Certification {
         criterion,
         search,
-        certificate: best,
+        certificate,
         rejections,
     }
 }
 
-/// One probe: solve (retrying with tightened settings while inconclusive), then prove.
+/// One probe: solve (retrying with tightened settings while inconclusive), then prove. Returns
+/// the search's view, the proven certificate if any, and a refused solver claim if any.
 fn probe_once(
     sys: &DelaySystem,
     tau: f64,
     settings: &CertifySettings,
-    best: &mut Option<ProvenCertificate>,
-    rejections: &mut Vec<Rejection>,
-) -> ProbeResult {
-    {
-        let mut s = settings.eq66.clone();
-        let mut outcome = eq66::solve(sys, tau, &s);
-        let mut tries = 0;
-        while matches!(outcome, Eq66Outcome::Inconclusive { .. }) && tries < settings.retries {
-            s = s.tightened();
-            outcome = eq66::solve(sys, tau, &s);
-            tries += 1;
-        }
-        match outcome {
-            Eq66Outcome::Feasible(sol) => {
-                let proof = verify_matrices(
-                    sys.e.as_ref(),
-                    sys.f.as_ref(),
-                    tau,
-                    sol.p.as_ref(),
-                    sol.q.as_ref(),
-                    sol.r.as_ref(),
-                );
-                match proof {
-                    Ok(p) if p.valid => {
-                        let margin = (sol.margin - s.threshold).max(f64::MIN_POSITIVE);
-                        if best.as_ref().is_none_or(|b| b.solution.delay < tau) {
-                            *best = Some(ProvenCertificate {
-                                solution: sol,
-                                proof: p,
-                            });
-                        }
-                        ProbeResult::Proven { margin }
-                    }
-                    Ok(p) => {
-                        rejections.push(Rejection {
-                            delay: tau,
-                            reason: p.failed.unwrap_or_else(|| "rejected".into()),
-                        });
-                        ProbeResult::NotCertified { margin: None }
-                    }
-                    Err(e) => {
-                        rejections.push(Rejection {
-                            delay: tau,
-                            reason: e.to_string(),
-                        });
-                        ProbeResult::NotCertified { margin: None }
-                    }
+) -> (ProbeResult, Option<ProvenCertificate>, Option<Rejection>) {
+    let mut s = settings.eq66.clone();
+    let mut outcome = eq66::solve(sys, tau, &s);
+    let mut tries = 0;
+    while matches!(outcome, Eq66Outcome::Inconclusive { .. }) && tries < settings.retries {
+        s = s.tightened();
+        outcome = eq66::solve(sys, tau, &s);
+        tries += 1;
+    }
+    match outcome {
+        Eq66Outcome::Feasible(sol) => {
+            let (e, f) = (sys.e.as_ref(), sys.f.as_ref());
+            let proof = verify_matrices(e, f, tau, sol.p.as_ref(), sol.q.as_ref(), sol.r.as_ref());
+            let refused = |reason: String| {
+                let r = Rejection { delay: tau, reason };
+                (ProbeResult::NotCertified { margin: None }, None, Some(r))
+            };
+            match proof {
+                Ok(p) if p.valid => {
+                    let margin = (sol.margin - s.threshold).max(f64::MIN_POSITIVE);
+                    let cert = ProvenCertificate {
+                        solution: sol,
+                        proof: p,
+                    };
+                    (ProbeResult::Proven { margin }, Some(cert), None)
                 }
+                Ok(p) => refused(p.failed.unwrap_or_else(|| "rejected".into())),
+                Err(e) => refused(e.to_string()),
             }
-            Eq66Outcome::Infeasible { margin, .. } => ProbeResult::NotCertified {
-                margin: margin.map(|m| (m - s.threshold).min(0.0)),
-            },
-            Eq66Outcome::Inconclusive { detail } => ProbeResult::Inconclusive {
-                detail: format!("at delay {tau}: {detail}"),
-            },
+        }
+        Eq66Outcome::Infeasible { margin, .. } => {
+            let margin = margin.map(|m| (m - s.threshold).min(0.0));
+            (ProbeResult::NotCertified { margin }, None, None)
+        }
+        Eq66Outcome::Inconclusive { detail } => {
+            let detail = format!("at delay {tau}: {detail}");
+            (ProbeResult::Inconclusive { detail }, None, None)
         }
     }
 }

@@ -8,7 +8,11 @@
 //! margin `tau*` is known it is the initial `upper`: no sound certificate reaches it, so that end
 //! of the bracket costs no solve.
 //!
-//! The search is plain bisection. Interpolating the solver's strictness margin `t(tau)` was
+//! The search is bisection, generalised to k-section when several cores are available: each
+//! round solves k probes at once (one thread each; the SDP solves are independent), which cuts
+//! the bracket by k + 1 per round instead of 2. With 2 cores the Fig. 2 search takes 10 rounds
+//! instead of 15 bisection steps, so 20 solves in the wall time of 10.
+//! Interpolating the solver's strictness margin `t(tau)` was
 //! tried (regula falsi, Illinois, secant and parabola through the proven points) and needed
 //! more solves than bisection on the Fig. 2 and classic examples (19-23 against 15): on the
 //! infeasible side the optimal margin is about 0 whatever the delay, and on the feasible side
@@ -18,10 +22,10 @@
 #[derive(Clone, Debug, PartialEq)]
 pub enum ProbeResult {
     /// Certified and the certificate proven. `margin` is the solver's strictness margin minus
-    /// the acceptance threshold (positive), used only to place the next probe.
+    /// the acceptance threshold (positive), for progress displays.
     Proven { margin: f64 },
     /// Not certified. `margin` is the solver's optimum minus the acceptance threshold
-    /// (non-positive) when known, used only to place the next probe.
+    /// (non-positive) when known, for progress displays.
     NotCertified { margin: Option<f64> },
     /// The solver could not decide, even after a retry with tightened settings. The search
     /// treats the delay as not certified (which can only lower the certified delay, never
@@ -45,6 +49,10 @@ pub struct SearchSettings {
     /// Delays below this are not searched: when nothing is proven above it, the certified delay
     /// is 0. Seconds, default 1e-6.
     pub min_delay: f64,
+    /// Probes solved at once in each bracketing round (k probes split the bracket into k + 1
+    /// parts). Default 2 (this machine class has 2 cores; a fixed default keeps reports
+    /// identical across machines); 1 is plain bisection.
+    pub parallel: usize,
 }
 
 impl Default for SearchSettings {
@@ -55,6 +63,7 @@ impl Default for SearchSettings {
             initial_guess: 1.0,
             max_probes: 60,
             min_delay: 1e-6,
+            parallel: 2,
         }
     }
 }
@@ -85,13 +94,13 @@ pub struct SearchOutcome {
 pub fn largest_certified_delay<F>(
     upper_bound: Option<f64>,
     settings: &SearchSettings,
-    mut probe: F,
+    probe: F,
 ) -> SearchOutcome
 where
-    F: FnMut(f64) -> ProbeResult,
+    F: Fn(f64) -> ProbeResult + Sync,
 {
     let mut trace: Vec<(f64, ProbeResult)> = Vec::new();
-    let mut run = |tau: f64, trace: &mut Vec<(f64, ProbeResult)>| {
+    let run = |tau: f64, trace: &mut Vec<(f64, ProbeResult)>| {
         let r = probe(tau);
         trace.push((tau, r.clone()));
         r
@@ -146,16 +155,49 @@ where
 
     let tol_at = |hi: f64| settings.tolerance * hi.min(1.0);
     let width_ok = |lo: f64, hi: f64| hi - lo <= tol_at(hi) || hi <= settings.min_delay;
+    let k = settings.parallel.max(1);
     while !width_ok(lo, hi) && trace.len() < settings.max_probes {
-        let tau = 0.5 * (lo + hi);
-        match run(tau, &mut trace) {
-            ProbeResult::Proven { .. } => lo = tau,
-            ProbeResult::NotCertified { .. } => hi = tau,
-            ProbeResult::Inconclusive { detail } => {
-                hi = tau;
-                inconclusive.push((tau, detail));
+        // One round: k probes splitting the bracket into k + 1 equal parts, solved at once.
+        let points: Vec<f64> = (1..=k)
+            .map(|i| lo + (hi - lo) * i as f64 / (k + 1) as f64)
+            .collect();
+        let results: Vec<ProbeResult> = if k == 1 {
+            vec![probe(points[0])]
+        } else {
+            std::thread::scope(|scope| {
+                let handles: Vec<_> = points
+                    .iter()
+                    .map(|&t| {
+                        let probe = &probe;
+                        scope.spawn(move || probe(t))
+                    })
+                    .collect();
+                handles
+                    .into_iter()
+                    .map(|h| h.join().expect("a probe panicked"))
+                    .collect()
+            })
+        };
+        // The largest proven delay is certified whatever the others say (a proof is a proof);
+        // the smallest delay above it that was not proven closes the bracket from above.
+        let new_lo = points
+            .iter()
+            .zip(&results)
+            .filter(|(_, r)| matches!(r, ProbeResult::Proven { .. }))
+            .map(|(t, _)| *t)
+            .fold(lo, f64::max);
+        let mut new_hi = hi;
+        for (&t, r) in points.iter().zip(&results) {
+            if let ProbeResult::Inconclusive { detail } = r {
+                inconclusive.push((t, detail.clone()));
             }
+            if t > new_lo && !matches!(r, ProbeResult::Proven { .. }) {
+                new_hi = new_hi.min(t);
+            }
+            trace.push((t, r.clone()));
         }
+        lo = new_lo;
+        hi = new_hi;
     }
     let converged = width_ok(lo, hi);
     let probes = trace.len();
@@ -175,7 +217,7 @@ mod tests {
 
     /// Margins shaped like eq. 66's: linear or convex towards the threshold at `h`, and a
     /// constant tiny negative value on the infeasible side.
-    fn synthetic(h: f64, curved: bool) -> impl FnMut(f64) -> ProbeResult {
+    fn synthetic(h: f64, curved: bool) -> impl Fn(f64) -> ProbeResult {
         move |tau| {
             let x = (h - tau) / h;
             let m = if curved {
@@ -194,7 +236,7 @@ mod tests {
     }
 
     /// A concave margin (square-root shape) towards the threshold at `h`.
-    fn concave(h: f64) -> impl FnMut(f64) -> ProbeResult {
+    fn concave(h: f64) -> impl Fn(f64) -> ProbeResult {
         move |tau| {
             let x = (h - tau) / h;
             if tau < h {
@@ -237,20 +279,39 @@ mod tests {
     }
 
     #[test]
-    fn bisection_needs_log2_of_the_bracket_over_the_tolerance() {
-        // ceil(log2(2.5508 / 1e-4)) = 15 probes whatever the margin's shape.
-        let s = SearchSettings::default();
-        for out in [
-            largest_certified_delay(Some(2.5508), &s, synthetic(1.7693, false)),
-            largest_certified_delay(Some(2.5508), &s, synthetic(1.7693, true)),
-            largest_certified_delay(Some(2.5508), &s, concave(1.7693)),
-        ] {
+    fn k_section_needs_log_k_plus_1_of_the_bracket_over_the_tolerance() {
+        // Bisection: ceil(log2(2.5508 / 1e-4)) = 15 probes; trisection with 2 probes a round:
+        // ceil(log3(25508)) = 10 rounds, 20 probes. Same answer to the tolerance.
+        let one = SearchSettings {
+            parallel: 1,
+            ..SearchSettings::default()
+        };
+        let two = SearchSettings {
+            parallel: 2,
+            ..SearchSettings::default()
+        };
+        let shapes: [fn(f64) -> ProbeResult; 3] = [
+            |t| synthetic(1.7693, false)(t),
+            |t| synthetic(1.7693, true)(t),
+            |t| concave(1.7693)(t),
+        ];
+        for shape in shapes {
+            let a = largest_certified_delay(Some(2.5508), &one, shape);
+            let b = largest_certified_delay(Some(2.5508), &two, shape);
             assert!(
-                out.converged && out.probes == 15,
+                a.converged && a.probes == 15,
                 "{} probes: {:?}",
-                out.probes,
-                out.trace
+                a.probes,
+                a.trace
             );
+            assert!(
+                b.converged && b.probes == 20,
+                "{} probes: {:?}",
+                b.probes,
+                b.trace
+            );
+            assert!(a.lower < 1.7693 && b.lower < 1.7693 && a.upper >= 1.7693 && b.upper >= 1.7693);
+            assert!((a.lower - b.lower).abs() <= 1e-4);
         }
     }
 
@@ -263,7 +324,11 @@ mod tests {
                 ProbeResult::NotCertified { margin: None }
             }
         };
-        let out = largest_certified_delay(Some(2.0), &SearchSettings::default(), probe);
+        let s = SearchSettings {
+            parallel: 1,
+            ..SearchSettings::default()
+        };
+        let out = largest_certified_delay(Some(2.0), &s, probe);
         assert!(out.converged && out.lower < 1.0 && out.upper >= 1.0);
         assert_eq!(out.probes, 15); // ceil(log2(2 / 1e-4))
     }
