@@ -337,12 +337,18 @@ fn compute(args: &CertifyArgs) -> Result<Run, CliError> {
     });
     // An undecided probe only matters when a decided one could have changed the answer: below
     // the requirement (or anywhere, when nothing at all was certified).
+    // By monotonicity (math.md section 4) nothing above a delay the solver decided is not
+    // certifiable can be certified, so undecided probes up there change no answer.
+    let decided_no = certification
+        .search
+        .trace
+        .iter()
+        .filter(|(_, r)| matches!(r, ProbeResult::NotCertified { margin: Some(_) }))
+        .map(|(t, _)| *t)
+        .fold(f64::INFINITY, f64::min);
     let undecided_below = |d: f64| {
-        certification
-            .search
-            .inconclusive
-            .iter()
-            .any(|(t, _)| *t <= d)
+        let undecided = &certification.search.inconclusive;
+        undecided.iter().any(|(t, _)| *t <= d && *t < decided_no)
     };
     let verdict = match &requirement {
         Some(r) if !r.met && undecided_below(r.delay) => "inconclusive",
@@ -353,7 +359,7 @@ fn compute(args: &CertifyArgs) -> Result<Run, CliError> {
                 "not-certified"
             }
         }
-        _ if certified <= 0.0 && !certification.search.inconclusive.is_empty() => "inconclusive",
+        _ if certified <= 0.0 && undecided_below(f64::INFINITY) => "inconclusive",
         _ if certified <= 0.0 => "not-certified",
         _ => "certified",
     };
@@ -588,7 +594,22 @@ fn text(run: &Run, report_path: Option<&str>) -> String {
     if let Some(line) = gate_line(r) {
         let _ = writeln!(s, "  requirement  {line}");
     }
+    let decided_no = run
+        .certification
+        .search
+        .trace
+        .iter()
+        .filter(|(_, r)| matches!(r, ProbeResult::NotCertified { margin: Some(_) }))
+        .map(|(t, _)| *t)
+        .fold(f64::INFINITY, f64::min);
     for (t, d) in &run.certification.search.inconclusive {
+        if *t > decided_no {
+            let _ = writeln!(
+                s,
+                "  undecided    at {t:.6} s, above {decided_no:.6} s where eq. 66 was decided infeasible: no effect"
+            );
+            continue;
+        }
         let _ = writeln!(s, "  undecided    the solver could not decide at {t:.6} s (treated as not certified): {d}");
     }
     let _ = writeln!(s, "  verdict      {}", r.verdict);

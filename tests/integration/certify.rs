@@ -154,8 +154,10 @@ fn gate_passes_and_fails_with_one_clear_line() {
     let ok = run(["certify", f, "--require-delay", "1.2", "--no-simulation"]);
     assert_eq!(ok.code, 0, "{}", ok.stderr);
     assert!(ok.stdout.contains("PASS: certified delay"), "{}", ok.stdout);
+    // Regression: solver-undecided probes above a delay already decided infeasible (1.985 s and
+    // 2.269 s here) turned this verdict into `inconclusive` (exit 3); they cannot change it.
     let bad = run(["certify", f, "--require-delay", "2.0", "--no-simulation"]);
-    assert_eq!(bad.code, 1);
+    assert_eq!(bad.code, 1, "{}", bad.stdout);
     let line = bad
         .stdout
         .lines()
