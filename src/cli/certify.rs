@@ -16,7 +16,7 @@ use crate::criteria::certify::{
 use crate::criteria::search::ProbeResult;
 use crate::model::summary::system_summary;
 use crate::model::topology::{load_with, LoadOptions};
-use crate::model::{DelaySystem, Formulation, Plant, Topology};
+use crate::model::{Formulation, Plant, Topology};
 use crate::report::{self, Report};
 use crate::simulate::{simulate_system, SystemRunOptions};
 use crate::spectral::{self, DelayMargin, MarginAnalysis, MarginSettings};
@@ -107,7 +107,6 @@ pub struct CertifyArgs {
 /// Everything a certify run computed, before it is rendered.
 struct Run {
     topology: Topology,
-    sys: DelaySystem,
     report: Report,
     certification: Certification,
     margin: Option<MarginAnalysis>,
@@ -440,7 +439,6 @@ fn compute(args: &CertifyArgs) -> Result<Run, CliError> {
     };
     Ok(Run {
         topology,
-        sys,
         report,
         certification,
         margin,
@@ -620,7 +618,6 @@ fn text(run: &Run, report_path: Option<&str>) -> String {
             "{p} (re-check: delaycert verify {p})"
         ))
     );
-    let _ = run.sys.dim();
     s
 }
 
