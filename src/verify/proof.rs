@@ -277,8 +277,9 @@ fn identity_data(n: usize, v: &BigInt) -> Vec<BigInt> {
 
 /// Proves that the exact symmetric matrix `k` is positive definite, or says why not.
 ///
-/// A matrix that is not exactly symmetric is never proven. Tries the shift `c = 0.9 * estimate`
-/// (a tight margin) and then `c = 0` (the plain proof); see the module doc for the theorem.
+/// A matrix that is not exactly symmetric is never proven. Tries the shifts `c = 0.9 * estimate`
+/// (a tight margin), `0.5 * estimate` and then `c = 0` (the plain proof); see the module doc for
+/// the theorem.
 pub fn prove_positive_definite(k: &DyadicMatrix) -> Definiteness {
     let n = k.rows;
     // The congruence below mirrors the lower triangle of C, which needs an exactly symmetric K.
@@ -300,9 +301,12 @@ pub fn prove_positive_definite(k: &DyadicMatrix) -> Definiteness {
         .map(|i| -(log2_floor(&k.data[i * n + i], k.exp).div_euclid(2)))
         .collect();
     let estimate = smallest_eigenvalue_estimate(k);
+    // Tight first, then moderate (the 0.9 shift leaves K - cI with a condition number ten times
+    // K's, and the rounding of X can then cost the dominance of C), then the plain proof.
     let mut shifts = Vec::new();
     if estimate > 0.0 && estimate.is_finite() {
         shifts.push(Dyadic::from_f64(0.9 * estimate));
+        shifts.push(Dyadic::from_f64(0.5 * estimate));
     }
     shifts.push(Dyadic::zero());
     for c in &shifts {
