@@ -125,9 +125,9 @@ pub fn run(args: &CertifyArgs) -> Result<ExitCode, CliError> {
         })?;
     }
     match args.format {
-        Format::Json => println!("{}", to_json(&run.report)),
-        Format::Junit => print!("{}", junit(&run)),
-        Format::Text => print!("{}", text(&run, args.report.as_deref())),
+        Format::Json => outln!("{}", to_json(&run.report)),
+        Format::Junit => out!("{}", junit(&run)),
+        Format::Text => out!("{}", text(&run, args.report.as_deref())),
     }
     if !run.soundness.is_empty() {
         for s in &run.soundness {

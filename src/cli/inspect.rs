@@ -73,12 +73,12 @@ pub fn run(args: &InspectArgs) -> Result<ExitCode, CliError> {
     match args.format {
         Format::Json => {
             let v = to_json(&topology, &details, &sys, &summary, args.matrices);
-            println!(
+            outln!(
                 "{}",
                 serde_json::to_string_pretty(&v).expect("JSON values serialize")
             );
         }
-        Format::Text => print!(
+        Format::Text => out!(
             "{}",
             text(&topology, &details, &sys, &summary, args.matrices)
         ),

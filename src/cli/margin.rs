@@ -111,12 +111,12 @@ pub fn run(args: &MarginArgs) -> Result<ExitCode, CliError> {
                 v["rightmost_roots"] =
                     json!(r.iter().map(|z| json!([z.re, z.im])).collect::<Vec<_>>());
             }
-            println!(
+            outln!(
                 "{}",
                 serde_json::to_string_pretty(&v).expect("JSON values serialize")
             );
         }
-        _ => print!(
+        _ => out!(
             "{}",
             text(
                 &topology.name,

@@ -6,6 +6,23 @@
 //! certified, requirement not met, verify rejected the certificate); 2 bad input or usage;
 //! 3 numerically inconclusive.
 
+/// `println!` to stdout that ignores write errors: a closed pipe (`delaycert ... | head`) ends
+/// the output quietly instead of panicking.
+macro_rules! outln {
+    ($($arg:tt)*) => {{
+        use std::io::Write as _;
+        let _ = writeln!(std::io::stdout().lock(), $($arg)*);
+    }};
+}
+
+/// `print!` to stdout that ignores write errors (see `outln!`).
+macro_rules! out {
+    ($($arg:tt)*) => {{
+        use std::io::Write as _;
+        let _ = write!(std::io::stdout().lock(), $($arg)*);
+    }};
+}
+
 pub mod certify;
 pub mod error;
 pub mod inspect;

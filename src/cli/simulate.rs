@@ -189,8 +189,8 @@ pub fn run(args: &SimulateArgs) -> Result<ExitCode, CliError> {
                 },
             )?;
             match args.format {
-                Format::Json => println!("{}", serde_json::to_string_pretty(&run).expect("serialisable")),
-                _ => println!(
+                Format::Json => outln!("{}", serde_json::to_string_pretty(&run).expect("serialisable")),
+                _ => outln!(
                     "{}: general system, delay {tau} s, {:.0} s simulated: {} (decay rate of |w| {:.6} 1/s +- {:.1e})",
                     args.file,
                     run.duration,
@@ -257,11 +257,11 @@ pub fn run(args: &SimulateArgs) -> Result<ExitCode, CliError> {
         }
     }
     match args.format {
-        Format::Json => println!(
+        Format::Json => outln!(
             "{}",
             serde_json::to_string_pretty(&outcome).expect("serialisable")
         ),
-        _ => print!("{}", text_summary(&args.file, &outcome)),
+        _ => out!("{}", text_summary(&args.file, &outcome)),
     }
     Ok(ExitCode::from(if outcome.converged {
         EXIT_OK

@@ -163,7 +163,7 @@ pub fn run(args: &VerifyArgs) -> Result<ExitCode, CliError> {
         Format::Json => {
             let json =
                 serde_json::to_string_pretty(&verification.outcome).expect("outcome serialises");
-            println!("{json}");
+            outln!("{json}");
         }
         _ => print_text(path, &verification),
     }
@@ -177,26 +177,26 @@ pub fn run(args: &VerifyArgs) -> Result<ExitCode, CliError> {
 fn print_text(path: &str, v: &Verification) {
     let o = &v.outcome;
     if o.valid {
-        println!(
+        outln!(
             "{path}: certificate VALID at tau = {} s (proven in exact arithmetic, no solver)",
             o.delay
         );
         if let Some(Bounds { p, q, r, minus_m }) = &v.bounds {
-            println!(
+            outln!(
                 "  P >= {p:.6e} I,  Q >= {q:.6e} I,  R >= {r:.6e} I,  M(tau) <= -{minus_m:.6e} I"
             );
         }
         if let Some(m) = o.proven_margin {
-            println!("  proven margin: {m:.6e}");
+            outln!("  proven margin: {m:.6e}");
         }
-        println!(
+        outln!(
             "  stability is proven for every constant delay in [0, {}] s",
             o.delay
         );
     } else {
-        println!("{path}: certificate REJECTED at tau = {} s", o.delay);
+        outln!("{path}: certificate REJECTED at tau = {} s", o.delay);
         if let Some(why) = &o.failed {
-            println!("  {why}");
+            outln!("  {why}");
         }
     }
 }
