@@ -338,13 +338,7 @@ fn compute(args: &CertifyArgs) -> Result<Run, CliError> {
     // the requirement (or anywhere, when nothing at all was certified).
     // By monotonicity (math.md section 4) nothing above a delay the solver decided is not
     // certifiable can be certified, so undecided probes up there change no answer.
-    let decided_no = certification
-        .search
-        .trace
-        .iter()
-        .filter(|(_, r)| matches!(r, ProbeResult::NotCertified { margin: Some(_) }))
-        .map(|(t, _)| *t)
-        .fold(f64::INFINITY, f64::min);
+    let decided_no = certification.search.smallest_decided_infeasible();
     let undecided_below = |d: f64| {
         let undecided = &certification.search.inconclusive;
         undecided.iter().any(|(t, _)| *t <= d && *t < decided_no)
@@ -592,14 +586,7 @@ fn text(run: &Run, report_path: Option<&str>) -> String {
     if let Some(line) = gate_line(r) {
         let _ = writeln!(s, "  requirement  {line}");
     }
-    let decided_no = run
-        .certification
-        .search
-        .trace
-        .iter()
-        .filter(|(_, r)| matches!(r, ProbeResult::NotCertified { margin: Some(_) }))
-        .map(|(t, _)| *t)
-        .fold(f64::INFINITY, f64::min);
+    let decided_no = run.certification.search.smallest_decided_infeasible();
     for (t, d) in &run.certification.search.inconclusive {
         if *t > decided_no {
             let _ = writeln!(

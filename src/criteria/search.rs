@@ -86,6 +86,19 @@ pub struct SearchOutcome {
     pub converged: bool,
 }
 
+impl SearchOutcome {
+    /// The smallest probed delay that the solver decided is not certifiable (infinity when
+    /// none). By monotonicity nothing above it can be certified, so an undecided probe above it
+    /// changes no answer. Refused candidates (no margin) and undecided probes do not count.
+    pub fn smallest_decided_infeasible(&self) -> f64 {
+        self.trace
+            .iter()
+            .filter(|(_, r)| matches!(r, ProbeResult::NotCertified { margin: Some(_) }))
+            .map(|(t, _)| *t)
+            .fold(f64::INFINITY, f64::min)
+    }
+}
+
 /// Finds the largest delay `h` in `(0, upper_bound)` for which `probe(h)` is proven.
 ///
 /// `upper_bound` is the exact delay margin when finite (not probed: no sound certificate reaches
