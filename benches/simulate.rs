@@ -5,9 +5,8 @@
 use std::time::Instant;
 
 use delaycert::model::scenario::{DelayProfileSpec, ModelKind, Scenario};
-use delaycert::model::{closed_loop::closed_loop, Fleet, Formulation};
+use delaycert::model::{closed_loop::closed_loop, Formulation};
 use delaycert::simulate::{simulate_fleet, simulate_system, SimSettings, SystemRunOptions};
-use faer::Mat;
 
 fn time<T>(label: &str, reps: usize, mut f: impl FnMut() -> T) {
     let _ = f(); // warm-up
@@ -28,16 +27,7 @@ fn time<T>(label: &str, reps: usize, mut f: impl FnMut() -> T) {
 
 fn main() {
     // Fig. 2 graph of the paper (six ships), gains of Case II.
-    let a = [
-        [0., 1., 0., 0., 0., 0.],
-        [1., 0., 0., 0., 0., 0.],
-        [1., 0., 0., 0., 0., 0.],
-        [0., 1., 1., 0., 0., 0.],
-        [0., 0., 1., 0., 0., 1.],
-        [0., 0., 0., 1., 1., 0.],
-    ];
-    let fleet = Fleet::from_adjacency(Mat::from_fn(6, 6, |i, j| a[i][j]), 0.73, 1.02, vec![0.8; 6])
-        .expect("Fig. 2 fleet");
+    let fleet = delaycert::model::examples::tao2025_fig2(vec![0.8; 6]).expect("Fig. 2 fleet");
     let sc = Scenario {
         duration: 200.0,
         ..Default::default()

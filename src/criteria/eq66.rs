@@ -324,14 +324,9 @@ mod tests {
     /// Fig. 2 of the paper in reduced coordinates (math.md section 3, pinned case):
     /// eta1 = 0.73, eta2 = 1.02, b_i = 0.8, the printed adjacency. N = 11.
     pub(crate) fn fig2_reduced() -> DelaySystem {
-        let a = [
-            [0., 1., 0., 0., 0., 0.],
-            [1., 0., 0., 0., 0., 0.],
-            [1., 0., 0., 0., 0., 0.],
-            [0., 1., 1., 0., 0., 0.],
-            [0., 0., 1., 0., 0., 1.],
-            [0., 0., 0., 1., 1., 0.],
-        ];
+        // E and F are built here by hand from math.md section 3, independently of
+        // `crate::model::closed_loop`; only the printed adjacency is shared.
+        let a = crate::model::examples::TAO2025_FIG2_ADJACENCY;
         let (n, eta1, eta2, b) = (6usize, 0.73, 1.02, 0.8);
         let l = Mat::from_fn(n, n, |i, j| {
             if i == j {

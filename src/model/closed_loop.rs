@@ -268,21 +268,7 @@ mod tests {
     }
 
     fn fig2(pinning: f64) -> Fleet {
-        let a = [
-            [0., 1., 0., 0., 0., 0.],
-            [1., 0., 0., 0., 0., 0.],
-            [1., 0., 0., 0., 0., 0.],
-            [0., 1., 1., 0., 0., 0.],
-            [0., 0., 1., 0., 0., 1.],
-            [0., 0., 0., 1., 1., 0.],
-        ];
-        Fleet::from_adjacency(
-            Mat::from_fn(6, 6, |i, j| a[i][j]),
-            0.73,
-            1.02,
-            vec![pinning; 6],
-        )
-        .unwrap()
+        crate::model::examples::tao2025_fig2(vec![pinning; 6]).unwrap()
     }
 
     fn mixed() -> Fleet {

@@ -210,14 +210,7 @@ mod tests {
 
     #[test]
     fn fig2_roots_are_the_first_two_ships() {
-        let a = mat(&[
-            &[0., 1., 0., 0., 0., 0.],
-            &[1., 0., 0., 0., 0., 0.],
-            &[1., 0., 0., 0., 0., 0.],
-            &[0., 1., 1., 0., 0., 0.],
-            &[0., 0., 1., 0., 0., 1.],
-            &[0., 0., 0., 1., 1., 0.],
-        ]);
+        let a = crate::model::examples::tao2025_fig2_adjacency();
         let t = spanning_trees(&a);
         assert_eq!(t.roots, vec![0, 1]);
         assert_eq!(t.source_groups, vec![vec![0, 1]]);

@@ -7,6 +7,7 @@
 
 pub mod closed_loop;
 pub mod error;
+pub mod examples;
 pub mod fleet;
 pub mod formation;
 pub mod graph;

@@ -239,15 +239,7 @@ fn identical_subsystems_give_the_same_margin_with_multiplicity_two() {
 }
 
 fn fig2(pinning: Vec<f64>) -> Fleet {
-    let a = [
-        [0.0, 1.0, 0.0, 0.0, 0.0, 0.0],
-        [1.0, 0.0, 0.0, 0.0, 0.0, 0.0],
-        [1.0, 0.0, 0.0, 0.0, 0.0, 0.0],
-        [0.0, 1.0, 1.0, 0.0, 0.0, 0.0],
-        [0.0, 0.0, 1.0, 0.0, 0.0, 1.0],
-        [0.0, 0.0, 0.0, 1.0, 1.0, 0.0],
-    ];
-    Fleet::from_adjacency(Mat::from_fn(6, 6, |i, j| a[i][j]), 0.73, 1.02, pinning).unwrap()
+    crate::model::examples::tao2025_fig2(pinning).unwrap()
 }
 
 #[test]

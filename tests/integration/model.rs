@@ -5,6 +5,7 @@
 use std::path::Path;
 
 use crate::common::{run, tempdir, topology, write};
+use delaycert::model::examples::TAO2025_FIG2_ADJACENCY as FIG2;
 use delaycert::model::topology::{load, load_with, LoadOptions};
 use delaycert::model::{Fleet, Plant};
 
@@ -89,14 +90,19 @@ fn every_shipped_topology_loads_or_is_rejected_as_its_description_says() {
     }
 }
 
-const FIG2: [[f64; 6]; 6] = [
-    [0., 1., 0., 0., 0., 0.],
-    [1., 0., 0., 0., 0., 0.],
-    [1., 0., 0., 0., 0., 0.],
-    [0., 1., 1., 0., 0., 0.],
-    [0., 0., 1., 0., 0., 1.],
-    [0., 0., 0., 1., 1., 0.],
-];
+/// The constant the tests and benches use is the graph shipped in `topologies/`.
+#[test]
+fn the_fig2_constant_is_the_shipped_file() {
+    let t = load(topology("tao2025-fig2.json").to_str().unwrap()).unwrap();
+    let Plant::Fleet(f) = &t.plant else {
+        panic!("a fleet")
+    };
+    for i in 0..6 {
+        for j in 0..6 {
+            assert_eq!(f.adjacency[(i, j)], FIG2[i][j], "a[{i}][{j}]");
+        }
+    }
+}
 
 #[test]
 fn every_graph_form_gives_the_same_fleet() {
