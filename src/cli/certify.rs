@@ -239,8 +239,6 @@ fn compute(args: &CertifyArgs) -> Result<Run, CliError> {
     let exact_ms = t0.elapsed().as_secs_f64() * 1e3;
     let margin = match margin {
         Ok(m) => Some(m),
-        // Not Hurwitz at tau = 0 (e.g. the paper's coordinates): there is no margin to compute.
-        Err(_) if !summary.delay_free_stable => None,
         Err(e) => {
             eprintln!("warning: exact delay margin not computed ({e}); the search is bracketed by --max-delay instead");
             None

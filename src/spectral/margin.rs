@@ -219,6 +219,12 @@ pub fn delay_margin(
     let sum = &sys.e + &sys.f;
     let roots0 = eig_real(&sum, "E + F")?;
     let scale = fro(&sys.e) + fro(&sys.f);
+    // A root at s = 0 of E + F is a root at every delay (det(-E - F e^0) = 0): the system is
+    // never asymptotically stable, and the Kronecker pencil is singular for every shift, so
+    // there are no crossings to look for (e.g. the paper's literal coordinates, math.md s. 2).
+    if roots0.iter().any(|s| s.norm() <= 1e-10 * scale.max(1.0)) {
+        return assemble(&roots0, Vec::new(), settings, "kronecker", scale);
+    }
     let freqs = kronecker::crossing_frequencies(&sys.e, &sys.f)?;
     let mut a = assemble(&roots0, freqs, settings, "kronecker", scale)?;
     if settings.confirm {

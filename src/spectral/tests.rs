@@ -381,3 +381,15 @@ fn rightmost_roots_satisfy_the_characteristic_equation() {
         "{r:?}"
     );
 }
+
+/// Regression: the general method failed with "Kronecker eigenproblem singular" on the paper's
+/// literal coordinates instead of reporting the root at s = 0 for every delay.
+#[test]
+fn general_method_reports_the_zero_root_of_the_paper_formulation() {
+    let fleet = fig2(vec![0.8; 6]);
+    let sys = closed_loop(&fleet, Formulation::Paper);
+    let an = delay_margin(&sys, &MarginSettings::default()).expect("an answer, not an error");
+    assert!(an.zero_root && !an.delay_free_stable);
+    assert_eq!(an.delay_margin, DelayMargin::Unstable);
+    assert!(an.stability_intervals.is_empty());
+}
