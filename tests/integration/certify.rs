@@ -232,7 +232,28 @@ fn requirement_from_the_file_is_used() {
     );
     let req = r.requirement.expect("delay.required from the file");
     assert_eq!(req.delay, 1.2);
-    assert_eq!(req.met, r.certified_delay >= 1.2);
+    // The assumed Case II graph (an undirected 4-ring) has exact margin 2.4497 s (modal closed
+    // form); eq. 66 certifies well above 1.2 s, so the file's requirement is met.
+    assert!(
+        req.met && r.certified_delay > 1.2,
+        "{req:?}, certified {}",
+        r.certified_delay
+    );
+    assert_eq!(r.verdict, "certified");
+    // The flag overrides the file.
+    let (code, r, _) = certify_json(
+        "tao2025-case2-diamond.json",
+        &[
+            "--no-simulation",
+            "--tolerance",
+            "1e-3",
+            "--require-delay",
+            "2.0",
+        ],
+    );
+    assert_eq!(code, 1);
+    assert_eq!(r.requirement.unwrap().delay, 2.0);
+    assert_eq!(r.verdict, "requirement-not-met");
 }
 
 #[test]
