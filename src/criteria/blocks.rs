@@ -1,26 +1,30 @@
 //! The delay search over the blocks of a block-triangular system (docs/math.md section 4a).
 //!
 //! When `w' = E w + F w(t - tau)` splits into diagonal blocks `(E_k, F_k)` (strongly connected
-//! components, Laplacian modes), the composition lemma makes the fleet certified at h when every
-//! block is, so the fleet's certified delay is the minimum over blocks. Bisecting every block
-//! would waste solves: most blocks are certified far beyond the binding one. Instead:
+//! components, Laplacian modes), the composition lemma makes the whole certified at h when every
+//! block is certified at some `h_k >= h` (a certificate at `h_k` covers every delay of its class
+//! in `[0, h_k]`), so the whole's certified delay is the minimum over blocks. Bisecting every
+//! block would waste solves: most blocks are certified far beyond the binding one. Instead:
 //!
-//! 1. order the blocks by their exact delay margins (the smallest is the likely binding block;
-//!    blocks stable for every delay last);
-//! 2. bisect the first block to its certified delay `h1`;
-//! 3. check every other block at `h1` (one solve each, in parallel); a block certified there is
-//!    done (its certificate at `h1` covers `[0, h1]` for an interval criterion);
-//! 4. bisect, on `(0, h1)`, only the blocks that failed; the fleet's delay is the smallest result.
+//! 1. order the blocks by their exact delay margins, as the caller computed them (the smallest
+//!    is the likely binding block; blocks stable for every delay last);
+//! 2. bisect the first block to its certified delay `h`;
+//! 3. check every other block at `h` (one solve each, in parallel); a block certified there is
+//!    done;
+//! 4. if some failed, bisect below `h` only the failed block with the smallest exact margin, to
+//!    `h' < h`, and check the other failed ones at `h'`; repeat until none fails. Each round
+//!    settles at least one block, and usually the first one settles every other: one bisection
+//!    and one solve per block in all.
 //!
 //! Every accepted certificate is proven exactly, as in [`super::certify`]. Blocks whose
-//! `(E_k, F_k)` are bitwise identical are solved once (repeated Laplacian eigenvalues, identical
-//! followers of a tree).
+//! `(E_k, F_k)` and proof target are bitwise identical are solved once (repeated Laplacian
+//! eigenvalues, identical followers of a tree).
 
 use std::collections::HashMap;
 
 use rayon::prelude::*;
 
-use super::certify::{certify_as, probe_as, Certification, KnownBound, Rejection, Stop, Target};
+use super::certify::{certify_above, probe_as, Certification, KnownBound, Rejection, Stop, Target};
 use super::search::{ProbeResult, SearchOutcome, SearchSettings};
 use super::Criterion;
 use crate::model::DelaySystem;
@@ -72,7 +76,13 @@ impl BlocksCertification {
     }
 }
 
-/// A search of one probe at `tau` (a block checked at the candidate delay).
+/// How the likely binding block (the one with the smallest exact margin) is searched, given its
+/// index and block: [`certify_blocks`] uses the plain search of [`certify_above`];
+/// `--criterion best` a rung's goal-first search.
+pub type FirstSearch<'a> = &'a (dyn Fn(usize, &Block) -> Certification + Sync);
+
+/// A search of one probe at `tau` (a block checked at the candidate delay); a delay at or
+/// below `floor` is certified without a solve (and then the search holds no probe).
 fn single_probe(
     sys: &DelaySystem,
     criterion: &dyn Criterion,
@@ -120,10 +130,28 @@ fn single_probe(
     }
 }
 
-/// The bits of a block's matrices, to solve identical blocks once.
+/// `later` with the record of the earlier, failed searches of the same block in front (an
+/// undecided probe there matters for the verdict).
+fn absorb(earlier: Option<Certification>, mut later: Certification) -> Certification {
+    if let Some(prev) = earlier {
+        later.search.trace.splice(0..0, prev.search.trace);
+        later
+            .search
+            .inconclusive
+            .splice(0..0, prev.search.inconclusive);
+        later.search.probes += prev.search.probes;
+        later.search.upper = later.search.upper.min(prev.search.upper.max(later.search.lower));
+        later.search.stopped |= prev.search.stopped;
+        later.rejections.splice(0..0, prev.rejections);
+        later.refused.splice(0..0, prev.refused);
+    }
+    later
+}
+
+/// The bits of a block's matrices and target, to solve identical blocks once.
 fn key(sys: &DelaySystem, target: &Target) -> Vec<u64> {
     let n = sys.dim();
-    let mut k = Vec::with_capacity(2 * n * n + 1);
+    let mut k = Vec::with_capacity(2 * n * n + 8);
     k.push(n as u64);
     for m in [&sys.e, &sys.f] {
         for i in 0..n {
@@ -142,6 +170,14 @@ fn key(sys: &DelaySystem, target: &Target) -> Vec<u64> {
     k
 }
 
+fn order_key(b: &Block) -> f64 {
+    match b.bound {
+        KnownBound::ExactMargin(t) => t,
+        KnownBound::Unbounded => f64::INFINITY,
+        KnownBound::DelayFreeUnstable => 0.0,
+    }
+}
+
 /// Certifies every block (see the module documentation for the order of work).
 /// `progress(block, count, delay, result)` is called after every solve.
 pub fn certify_blocks(
@@ -149,6 +185,33 @@ pub fn certify_blocks(
     criterion: &dyn Criterion,
     settings: &SearchSettings,
     stop: &Stop,
+    progress: &(dyn Fn(usize, usize, f64, &ProbeResult) + Sync),
+) -> BlocksCertification {
+    let first = |i: usize, b: &Block| {
+        certify_above(
+            b.system,
+            criterion,
+            b.bound,
+            settings,
+            stop,
+            &b.target,
+            0.0,
+            &|k, tau, r| progress(i, k, tau, r),
+        )
+    };
+    certify_blocks_from(blocks, criterion, settings, stop, 0.0, &first, progress)
+}
+
+/// [`certify_blocks`] with the first block searched by `first`, and nothing solved at or below
+/// `floor` (delays a weaker criterion already proved for every block: `--criterion best`).
+/// A block that proves nothing above the floor has no certificate.
+pub fn certify_blocks_from(
+    blocks: &[Block],
+    criterion: &dyn Criterion,
+    settings: &SearchSettings,
+    stop: &Stop,
+    floor: f64,
+    first: FirstSearch,
     progress: &(dyn Fn(usize, usize, f64, &ProbeResult) + Sync),
 ) -> BlocksCertification {
     let n = blocks.len();
@@ -175,11 +238,6 @@ pub fn certify_blocks(
         .iter()
         .copied()
         .find(|&i| blocks[i].bound == KnownBound::DelayFreeUnstable);
-    let order_key = |b: &Block| match b.bound {
-        KnownBound::ExactMargin(t) => t,
-        KnownBound::Unbounded => f64::INFINITY,
-        KnownBound::DelayFreeUnstable => 0.0,
-    };
     let mut order = unique.clone();
     order.sort_by(|&a, &b| {
         order_key(&blocks[a])
@@ -188,88 +246,67 @@ pub fn certify_blocks(
     });
     let mut solves = 0;
     if let Some(u) = unstable {
-        results[u] = Some(certify_as(
+        results[u] = Some(certify_above(
             blocks[u].system,
             criterion,
             KnownBound::DelayFreeUnstable,
             settings,
             stop,
             &blocks[u].target,
+            floor,
             &|_, _, _| {},
         ));
     } else {
-        // 2. The likely binding block, bisected with the settings' k-section.
-        let first = order[0];
-        let c = certify_as(
-            blocks[first].system,
-            criterion,
-            blocks[first].bound,
-            settings,
-            stop,
-            &blocks[first].target,
-            &|k, tau, r| progress(first, k, tau, r),
-        );
+        // 2. The likely binding block.
+        let f = order[0];
+        let c = first(f, &blocks[f]);
         solves += c.search.probes;
-        let h1 = c.certified_delay();
-        results[first] = Some(c);
-        let rest = &order[1..];
-        if h1 > 0.0 {
-            // 3. Every other block at h1, in parallel.
-            let checked: Vec<(usize, Certification)> = rest
+        let mut h = c.certified_delay();
+        results[f] = Some(c);
+        let mut pending: Vec<usize> = order[1..].to_vec();
+        while h > floor && !pending.is_empty() {
+            // 3. Every pending block at h, in parallel (already in margin order).
+            let checked: Vec<(usize, Certification)> = pending
                 .par_iter()
                 .map(|&i| {
-                    let c = single_probe(blocks[i].system, criterion, h1, stop, &blocks[i].target);
+                    let c = single_probe(blocks[i].system, criterion, h, stop, &blocks[i].target);
                     if let Some((_, r)) = c.search.trace.first() {
-                        progress(i, 1, h1, r);
+                        progress(i, 1, h, r);
                     }
                     (i, c)
                 })
                 .collect();
             solves += checked.iter().map(|(_, c)| c.search.probes).sum::<usize>();
-            // 4. Bisect, below h1, only the blocks that failed there.
-            let bisect = SearchSettings {
-                parallel: 1,
-                ..settings.clone()
-            };
-            let failed: Vec<usize> = checked
-                .iter()
-                .filter(|(_, c)| c.certificate.is_none())
-                .map(|(i, _)| *i)
-                .collect();
+            let mut failed = Vec::new();
             for (i, c) in checked {
-                results[i] = Some(c);
-            }
-            let redone: Vec<(usize, Certification)> = failed
-                .par_iter()
-                .map(|&i| {
-                    let bound = match blocks[i].bound {
-                        KnownBound::ExactMargin(t) => KnownBound::ExactMargin(t.min(h1)),
-                        _ => KnownBound::ExactMargin(h1),
-                    };
-                    let c = certify_as(
-                        blocks[i].system,
-                        criterion,
-                        bound,
-                        &bisect,
-                        stop,
-                        &blocks[i].target,
-                        &|k, tau, r| progress(i, k, tau, r),
-                    );
-                    (i, c)
-                })
-                .collect();
-            for (i, mut c) in redone {
-                solves += c.search.probes;
-                // Keep the record of the failed check at h1 (an undecided probe there matters).
-                if let Some(prev) = results[i].take() {
-                    c.search.trace.splice(0..0, prev.search.trace);
-                    c.search.inconclusive.splice(0..0, prev.search.inconclusive);
-                    c.search.probes += prev.search.probes;
-                    c.rejections.splice(0..0, prev.rejections);
-                    c.refused.splice(0..0, prev.refused);
+                if c.certificate.is_none() {
+                    failed.push(i);
                 }
-                results[i] = Some(c);
+                results[i] = Some(absorb(results[i].take(), c));
             }
+            if failed.is_empty() || stop.now() {
+                break;
+            }
+            // 4. Bisect, below h, the failed block with the smallest exact margin.
+            let g = failed[0];
+            let bound = match blocks[g].bound {
+                KnownBound::ExactMargin(t) => KnownBound::ExactMargin(t.min(h)),
+                _ => KnownBound::ExactMargin(h),
+            };
+            let c = certify_above(
+                blocks[g].system,
+                criterion,
+                bound,
+                settings,
+                stop,
+                &blocks[g].target,
+                floor,
+                &|k, tau, r| progress(g, k, tau, r),
+            );
+            solves += c.search.probes;
+            h = c.certified_delay();
+            results[g] = Some(absorb(results[g].take(), c));
+            pending = failed[1..].to_vec();
         }
     }
     // Copies for identical blocks; blocks never reached (after an unstable one, or when the

@@ -38,6 +38,9 @@ pub(crate) struct Combined {
     pub confirmation: Option<Confirmation>,
     /// The block that sets a finite margin.
     pub limiting: Option<usize>,
+    /// Each block's own exact margin (its first crossing from a stable `tau = 0`), in the
+    /// order of the split's blocks.
+    pub block_margins: Vec<DelayMargin>,
     pub notes: Vec<String>,
 }
 
@@ -348,6 +351,28 @@ pub(crate) fn analyse(
     }
     let mut frequencies = frequencies;
     frequencies.sort_by(|a, b| a.first_delay().total_cmp(&b.first_delay()));
+    // Each block's own margin: its characteristic function is a factor of the system's, so its
+    // first crossing from a stable tau = 0 is its margin (not stable at tau = 0: none).
+    let mut block_margins: Vec<DelayMargin> = decisions
+        .iter()
+        .map(|d| {
+            if d.verdict == stability::Verdict::Stable && !d.zero_root {
+                DelayMargin::Infinite
+            } else {
+                DelayMargin::Unstable
+            }
+        })
+        .collect();
+    for (f, k) in &tagged {
+        let t = f.first_delay();
+        if let Some(m) = block_margins.get_mut(*k) {
+            *m = match *m {
+                DelayMargin::Infinite => DelayMargin::Finite(t),
+                DelayMargin::Finite(u) => DelayMargin::Finite(u.min(t)),
+                DelayMargin::Unstable => DelayMargin::Unstable,
+            };
+        }
+    }
     Ok(Combined {
         delay_free,
         // + 0.0 turns the -0 of an exact zero root into 0.
@@ -359,6 +384,7 @@ pub(crate) fn analyse(
         frequencies,
         confirmation,
         limiting,
+        block_margins,
         notes,
     })
 }

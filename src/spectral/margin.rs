@@ -129,6 +129,14 @@ pub struct MarginAnalysis {
     pub limiting_block: Option<String>,
     /// Number of blocks the system was split into.
     pub blocks: usize,
+    /// Position of the block that sets a finite margin in the split's blocks
+    /// ([`crate::structure::Structure::blocks`]).
+    #[serde(skip)]
+    pub limiting_index: Option<usize>,
+    /// Every block's own exact margin, in the order of the split's blocks: the margin is their
+    /// minimum. A decomposed certificate takes each block's bracket from here.
+    #[serde(skip)]
+    pub block_margins: Vec<DelayMargin>,
     /// State dimension of the system analysed (the sum of the blocks').
     #[serde(skip)]
     pub states: usize,
@@ -189,6 +197,8 @@ fn finish(
         method_reason,
         limiting_block,
         blocks: st.blocks.len(),
+        limiting_index: c.limiting,
+        block_margins: c.block_margins,
         states: st.states(),
         confirmation: c.confirmation,
         frequencies: c.frequencies,
@@ -285,9 +295,41 @@ pub fn exact_margin(
         Plant::General(_) => {
             validate(sys, settings)?;
             let st = Structure::of_system(sys);
-            let c = blockwise::analyse(&st, 1.0, 1.0, &[], settings)?;
-            let why = method_for_system(&st);
-            Ok(finish(&st, c, &[], why))
+            exact_margin_of_split(plant, &st, settings)
+        }
+    }
+}
+
+/// [`exact_margin`] on a split already built for `plant` (`Structure::of_fleet` of the fleet in
+/// the closed loop's formulation, or `Structure::of_system` of a general system): the same
+/// method choice without computing the components' eigenvalues again. `certify` builds the
+/// split once and uses it for the summary, the margin and the decomposition of its certificate.
+pub fn exact_margin_of_split(
+    plant: &Plant,
+    st: &Structure,
+    settings: &MarginSettings,
+) -> Result<MarginAnalysis, SpectralError> {
+    if !(settings.max_delay.is_finite() && settings.max_delay > 0.0) {
+        return Err(SpectralError::InvalidArgument(format!(
+            "max delay {} must be a positive number of seconds",
+            settings.max_delay
+        )));
+    }
+    if st.states() == 0 {
+        return Err(SpectralError::InvalidArgument(
+            "the system has no state (E and F are 0x0)".into(),
+        ));
+    }
+    match plant {
+        Plant::Fleet(fleet) => {
+            let c = blockwise::analyse(st, fleet.eta1, fleet.eta2, &fleet.names, settings)?;
+            let why = method_for_fleet(st);
+            Ok(finish(st, c, &fleet.names, why))
+        }
+        Plant::General(_) => {
+            let c = blockwise::analyse(st, 1.0, 1.0, &[], settings)?;
+            let why = method_for_system(st);
+            Ok(finish(st, c, &[], why))
         }
     }
 }
@@ -351,7 +393,7 @@ pub fn delay_margin(
         blocks: vec![Block {
             index: 0,
             component: 0,
-            ships: Vec::new(),
+            ships: std::sync::Arc::from(Vec::new()),
             kind: BlockKind::States {
                 states: (0..n).collect(),
             },

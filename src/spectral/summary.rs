@@ -82,12 +82,22 @@ pub fn analyse_plant(
     topology: &Topology,
     formulation: Formulation,
 ) -> Result<SystemAnalysis, SpectralError> {
-    let (structure, eta1, eta2, names, ships) = match &topology.plant {
-        Plant::Fleet(fleet) => {
-            let st = Structure::of_fleet(fleet, formulation)?;
-            (st, fleet.eta1, fleet.eta2, fleet.names.clone(), fleet.len())
-        }
-        Plant::General(sys) => (Structure::of_system(sys), 1.0, 1.0, Vec::new(), 0),
+    let structure = match &topology.plant {
+        Plant::Fleet(fleet) => Structure::of_fleet(fleet, formulation)?,
+        Plant::General(sys) => Structure::of_system(sys),
+    };
+    analyse_split(topology, structure)
+}
+
+/// [`analyse_plant`] on a split already built for `topology`'s plant (`Structure::of_fleet` or
+/// `Structure::of_system`), which the analysis keeps.
+pub fn analyse_split(
+    topology: &Topology,
+    structure: Structure,
+) -> Result<SystemAnalysis, SpectralError> {
+    let (eta1, eta2, names, ships) = match &topology.plant {
+        Plant::Fleet(fleet) => (fleet.eta1, fleet.eta2, fleet.names.as_slice(), fleet.len()),
+        Plant::General(_) => (1.0, 1.0, &[][..], 0),
     };
     let formulation = structure.formulation;
     let dim = structure.states();
@@ -96,7 +106,7 @@ pub fn analyse_plant(
         .iter()
         .map(|b| stability::block_stability(b, eta1, eta2))
         .collect();
-    let delay_free = stability::delay_free_stability(&structure, &block_decisions, &names);
+    let delay_free = stability::delay_free_stability(&structure, &block_decisions, names);
     let mut eigs = Some(Vec::with_capacity(dim));
     for b in &structure.blocks {
         let roots: Vec<c64> = match b.kind {

@@ -32,6 +32,8 @@
 //! A general `system: {E, F}` is split the same way by the strongly connected components of
 //! its state graph (an exact permutation), each block a full one.
 
+use std::sync::Arc;
+
 use faer::Mat;
 use num_complex::Complex64 as C64;
 
@@ -77,8 +79,10 @@ pub struct Block {
     pub index: usize,
     /// The component it comes from (for a general system: the state component).
     pub component: usize,
-    /// The component's ships (empty for a general system).
-    pub ships: Vec<usize>,
+    /// The component's ships (empty for a general system), shared by every block of the
+    /// component: a 1,000-ship component with 1,000 modes holds its ship list once, not 1,000
+    /// times.
+    pub ships: Arc<[usize]>,
     /// What it stands for.
     pub kind: BlockKind,
     /// How many identical copies of it the characteristic function contains (a repeated or
@@ -144,6 +148,35 @@ pub fn mode_system(mu: C64, b: f64, eta1: f64, eta2: f64) -> DelaySystem {
     }
 }
 
+/// The block of the modes with eigenvalue in a disk centred at `center`: the 2-state block of
+/// [`mode_system`] for a real disk, else the 4-state real block of a complex pair with
+/// `mu = center` (built as a pair even when the centre happens to be real), exactly as
+/// [`crate::verify::mode`] forms it at the disk's centre.
+pub fn disk_system(center: C64, b: f64, real: bool, eta1: f64, eta2: f64) -> DelaySystem {
+    if real {
+        second_order(&Mat::from_fn(1, 1, |_, _| center.re), &[b], eta1, eta2)
+    } else {
+        let m = Mat::from_fn(2, 2, |i, j| match (i, j) {
+            (0, 0) | (1, 1) => center.re,
+            (0, 1) => -center.im,
+            _ => center.im,
+        });
+        second_order(&m, &[b, b], eta1, eta2)
+    }
+}
+
+/// A whole component's block: for the root, the reduced coordinates of docs/math.md section 3
+/// relative to its first ship (pinned: `2 n_R - 1` states; unpinned: `2 n_R - 2`, none for a
+/// single unpinned leader); for any other component `[[0, I], [0, -eta2 (L_CC + B_C)]]`,
+/// `[[0, 0], [-eta1 L_CC, 0]]` (`2 n_C` states).
+pub fn component_system(fleet: &Fleet, c: &Component) -> DelaySystem {
+    if c.root {
+        root_reduced(c, fleet.eta1, fleet.eta2)
+    } else {
+        second_order(&c.laplacian, &c.pinning, fleet.eta1, fleet.eta2)
+    }
+}
+
 /// The root component's block when its ships are not pinned alike, in the reduced coordinates
 /// of docs/math.md section 3 relative to its first ship (pinned: `2 n_R - 1` states).
 fn root_reduced(c: &Component, eta1: f64, eta2: f64) -> DelaySystem {
@@ -177,12 +210,13 @@ pub(crate) fn component_blocks(
 ) {
     let (eta1, eta2) = (fleet.eta1, fleet.eta2);
     let paper = formulation == Formulation::Paper;
+    let ships: Arc<[usize]> = Arc::from(c.ships.as_slice());
     let mut push =
         |kind: BlockKind, multiplicity: usize, system: DelaySystem, translation: bool| {
             out.push(Block {
                 index: out.len(),
                 component: c.index,
-                ships: c.ships.clone(),
+                ships: Arc::clone(&ships),
                 kind,
                 multiplicity,
                 system,
@@ -255,7 +289,7 @@ pub(crate) fn state_blocks(sys: &DelaySystem, components: &[(Vec<usize>, bool)])
             Block {
                 index: k,
                 component: k,
-                ships: Vec::new(),
+                ships: Arc::from(Vec::new()),
                 kind: BlockKind::States {
                     states: states.clone(),
                 },

@@ -28,6 +28,7 @@
 
 pub mod blocks;
 pub mod components;
+pub mod decompose;
 pub mod eigen;
 pub mod enclosure;
 pub mod modes;
@@ -36,6 +37,7 @@ use std::fmt;
 
 pub use blocks::{Block, BlockKind};
 pub use components::Component;
+pub use decompose::{decompose, CertBlock, DecomposeMode, Decomposition, Part};
 pub use eigen::EigenError;
 pub use modes::{Eigenvalue, Spectrum, SpectrumMethod};
 
