@@ -223,7 +223,13 @@ fn quick(dir: &Path) {
             .join("; "),
     );
     let chain = chain4(dir);
-    certify_case("chain of 4, b = 0.7 (target: certified >= 2.337 s)", &chain, &[], None, false);
+    certify_case(
+        "chain of 4, b = 0.7 (target: certified >= 2.337 s)",
+        &chain,
+        &[],
+        None,
+        false,
+    );
 }
 
 fn large(dir: &Path) {
@@ -232,10 +238,26 @@ fn large(dir: &Path) {
     let tree200 = leader_follower_tree(200, 1, &controller(per_ship())).expect("tree");
     let ring12 = ring_with_chords(12, 2, 4, &controller(per_ship())).expect("ring 12");
     let files = [
-        (write(dir, "rgg-1000", &rgg1000), Some(2.0), "1,000 ships, random geometric, uniform"),
-        (write(dir, "ring-chords-1000", &ring1000), Some(2.0), "1,000 ships, ring + 2 chords, uniform"),
-        (write(dir, "tree-200-per-ship", &tree200), Some(1.0), "200-ship tree, per-ship pinning"),
-        (write(dir, "ring-chords-12-per-ship", &ring12), Some(20.0), "12 ships, strongly connected, unequal pinning"),
+        (
+            write(dir, "rgg-1000", &rgg1000),
+            Some(2.0),
+            "1,000 ships, random geometric, uniform",
+        ),
+        (
+            write(dir, "ring-chords-1000", &ring1000),
+            Some(2.0),
+            "1,000 ships, ring + 2 chords, uniform",
+        ),
+        (
+            write(dir, "tree-200-per-ship", &tree200),
+            Some(1.0),
+            "200-ship tree, per-ship pinning",
+        ),
+        (
+            write(dir, "ring-chords-12-per-ship", &ring12),
+            Some(20.0),
+            "12 ships, strongly connected, unequal pinning",
+        ),
     ];
     for (p, target, label) in &files {
         certify_case(label, p, &[], *target, true);
@@ -261,36 +283,63 @@ fn large(dir: &Path) {
             &(|n: usize| leader_follower_tree(n, 11, &controller(Pinning::Uniform(0.8))))
                 as &dyn Fn(usize) -> Result<Fleet, delaycert::model::ModelError>,
         ),
-        (
-            "leader-follower tree, per-ship pinning",
-            &|n: usize| leader_follower_tree(n, 12, &controller(per_ship())),
-        ),
+        ("leader-follower tree, per-ship pinning", &|n: usize| {
+            leader_follower_tree(n, 12, &controller(per_ship()))
+        }),
         (
             "random geometric graph, uniform pinning b = 0.8",
             &|n: usize| random_geometric(n, 13, &controller(Pinning::Uniform(0.8))),
         ),
     ] {
         println!("  {gen}");
-        println!("  {:>6} {:>10} {:>8} {:>10}  result", "ships", "seconds", "ratio", "peak");
+        println!(
+            "  {:>6} {:>10} {:>8} {:>10}  result",
+            "ships", "seconds", "ratio", "peak"
+        );
         let mut base = None;
         for n in [10, 100, 1000, 5000] {
             let fleet = make(n).expect("fleet");
-            let p = write(dir, &format!("growth-{}-{n}", gen.split(',').next().unwrap_or("g").replace(' ', "-")), &fleet);
+            let p = write(
+                dir,
+                &format!(
+                    "growth-{}-{n}",
+                    gen.split(',').next().unwrap_or("g").replace(' ', "-")
+                ),
+                &fleet,
+            );
             let report = p.with_extension("report.json");
-            let (ps, rs) = (p.to_string_lossy().into_owned(), report.to_string_lossy().into_owned());
-            let r = run(&["certify", ps.as_str(), "--no-simulation", "--report", rs.as_str()]);
+            let (ps, rs) = (
+                p.to_string_lossy().into_owned(),
+                report.to_string_lossy().into_owned(),
+            );
+            let r = run(&[
+                "certify",
+                ps.as_str(),
+                "--no-simulation",
+                "--report",
+                rs.as_str(),
+            ]);
             let b = *base.get_or_insert(r.seconds);
-            let peak = r.peak_mib.map_or("-".to_string(), |m| format!("{m:.0} MiB"));
+            let peak = r
+                .peak_mib
+                .map_or("-".to_string(), |m| format!("{m:.0} MiB"));
             let what = if r.code == 0 || r.code == 1 {
                 describe_report(&report)
             } else {
                 format!(
                     "exit {}: {}",
                     r.code,
-                    r.stderr.lines().find(|l| !l.starts_with("@@peak")).unwrap_or("")
+                    r.stderr
+                        .lines()
+                        .find(|l| !l.starts_with("@@peak"))
+                        .unwrap_or("")
                 )
             };
-            println!("  {n:>6} {:>10.3} {:>7.1}x {peak:>10}  {what}", r.seconds, r.seconds / b);
+            println!(
+                "  {n:>6} {:>10.3} {:>7.1}x {peak:>10}  {what}",
+                r.seconds,
+                r.seconds / b
+            );
         }
     }
 }

@@ -15,7 +15,7 @@ use delaycert::model::{Formulation, Plant};
 use delaycert::pipeline::certify::CertifyRun;
 use delaycert::pipeline::{self, CertifyRequest, ProgressEvent};
 use delaycert::report::{Report, Verdict};
-use delaycert::spectral::DelayMargin;
+use delaycert::spectral::{DelayFreeStability, DelayMargin};
 
 /// What `certify` prints on stdout.
 #[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq, Default)]
@@ -103,6 +103,11 @@ pub struct CertifyArgs {
     /// it is built, with its size and estimate.
     #[arg(long, value_name = "SIZE")]
     pub max_memory: Option<String>,
+    /// How far the system is split before solving: auto (strongly connected components, then
+    /// Laplacian modes within components pinned alike: eq. 66's supremum in small SDPs), components
+    /// (components only, each whole) or none (one full LMI over the whole closed loop).
+    #[arg(long, value_name = "HOW", default_value = "auto")]
+    pub decompose: delaycert::structure::DecomposeMode,
     /// Show the SDP solver's log on stderr.
     #[arg(long)]
     pub verbose: bool,
@@ -154,6 +159,7 @@ impl CertifyArgs {
             simulate: !self.no_simulation,
             time_limit: self.time_limit,
             budget: self.budget,
+            decompose: self.decompose,
         })
     }
 }
@@ -289,10 +295,10 @@ fn text(run: &CertifyRun, r: &Report, report_path: Option<&str>) -> String {
         "  system       {what}{} coordinates, N = {} states; E + F {} (spectral abscissa {:.4})",
         sys.formulation.as_str(),
         sys.state_dim,
-        if sys.delay_free_stable {
-            "Hurwitz"
-        } else {
-            "NOT Hurwitz"
+        match &run.delay_free {
+            _ if sys.delay_free_stable => "Hurwitz".to_string(),
+            DelayFreeStability::Inconclusive { reason } => format!("stability undecided: {reason}"),
+            _ => "NOT Hurwitz".to_string(),
         },
         sys.spectral_abscissa
     );
@@ -301,14 +307,34 @@ fn text(run: &CertifyRun, r: &Report, report_path: Option<&str>) -> String {
         let pin = if uniform {
             format!("{} (every ship)", f.pinning[0])
         } else {
-            let list: Vec<String> = f.pinning.iter().map(|b| b.to_string()).collect();
-            format!("[{}]", list.join(", "))
+            let list: Vec<String> = f.pinning.iter().take(12).map(|b| b.to_string()).collect();
+            let more = if f.len() > 12 {
+                format!(", ... ({} ships)", f.len())
+            } else {
+                String::new()
+            };
+            format!("[{}{more}]", list.join(", "))
         };
         let _ = writeln!(
             s,
             "  gains        eta1 = {}, eta2 = {}, pinning {pin}",
             f.eta1, f.eta2
         );
+    }
+    if let Some(d) = &r.decomposition {
+        let binding = match (&d.binding_description, d.blocks > 1) {
+            (Some(b), true) => format!(
+                "; binding: {b}{}",
+                if d.supremum {
+                    " (eq. 66's supremum for the fleet: the binding block is invariant)"
+                        .replace("eq. 66", &criterion_name(&run.criterion.spec))
+                } else {
+                    String::new()
+                }
+            ),
+            _ => String::new(),
+        };
+        let _ = writeln!(s, "  structure    {}{binding}", d.summary);
     }
     let c = &run.certification;
     let proven = c
@@ -381,7 +407,10 @@ fn text(run: &CertifyRun, r: &Report, report_path: Option<&str>) -> String {
             .map_or(String::new(), |v| format!(", rightmost root {v:+.4e} 1/s"));
         let _ = writeln!(
             s,
-            "  simulation   delay {} s: {} (measured rate {:+.4e} 1/s{root}){}",
+            "  simulation   {}delay {} s: {} (measured rate {:+.4e} 1/s{root}){}",
+            x.model
+                .strip_prefix("linear, ")
+                .map_or(String::new(), |b| format!("{b}, ")),
             down(x.delay, 4),
             if x.converged { "converges" } else { "diverges" },
             x.decay_rate,

@@ -678,11 +678,20 @@ pub fn csv(r: &SweepReport) -> String {
             opt(c.certified_delay),
             opt(c.ratio),
             c.meets_requirement.map_or(String::new(), |b| b.to_string()),
-            c.binding.map_or(String::new(), |b| b.to_string()),
+            c.binding.as_deref().map_or(String::new(), csv_text),
             c.verdict.map_or(String::new(), |v| v.to_string()),
         );
     }
     s
+}
+
+/// A CSV field: quoted (quotes doubled) when it holds a comma, a quote or a line break.
+fn csv_text(t: &str) -> String {
+    if t.contains([',', '"', '\n', '\r']) {
+        format!("\"{}\"", t.replace('"', "\"\""))
+    } else {
+        t.to_string()
+    }
 }
 
 fn gains(c_eta1: f64, c_eta2: f64, pinning: Option<f64>, swept: bool) -> String {

@@ -140,7 +140,10 @@ fn absorb(earlier: Option<Certification>, mut later: Certification) -> Certifica
             .inconclusive
             .splice(0..0, prev.search.inconclusive);
         later.search.probes += prev.search.probes;
-        later.search.upper = later.search.upper.min(prev.search.upper.max(later.search.lower));
+        later.search.upper = later
+            .search
+            .upper
+            .min(prev.search.upper.max(later.search.lower));
         later.search.stopped |= prev.search.stopped;
         later.rejections.splice(0..0, prev.rejections);
         later.refused.splice(0..0, prev.refused);
@@ -168,6 +171,16 @@ fn key(sys: &DelaySystem, target: &Target) -> Vec<u64> {
         k.push(u64::from(d.real));
     }
     k
+}
+
+/// The block searched first: the smallest exact margin (ties: the first). A block unstable
+/// without delay counts as margin 0.
+pub fn likely_binding(blocks: &[Block]) -> Option<usize> {
+    (0..blocks.len()).min_by(|&a, &b| {
+        order_key(&blocks[a])
+            .total_cmp(&order_key(&blocks[b]))
+            .then(a.cmp(&b))
+    })
 }
 
 fn order_key(b: &Block) -> f64 {
@@ -245,6 +258,9 @@ pub fn certify_blocks_from(
             .then(a.cmp(&b))
     });
     let mut solves = 0;
+    // The block whose own bisection set the current candidate delay: the binding block when
+    // others tie with it (they were only checked at its delay).
+    let mut setter = 0;
     if let Some(u) = unstable {
         results[u] = Some(certify_above(
             blocks[u].system,
@@ -257,12 +273,15 @@ pub fn certify_blocks_from(
             &|_, _, _| {},
         ));
     } else {
-        // 2. The likely binding block.
+        // 2. The likely binding block (the same as `likely_binding`: a block identical to an
+        // earlier one has the same margin, so the first of the smallest is a representative).
         let f = order[0];
+        debug_assert_eq!(Some(f), likely_binding(blocks));
         let c = first(f, &blocks[f]);
         solves += c.search.probes;
         let mut h = c.certified_delay();
         results[f] = Some(c);
+        setter = f;
         let mut pending: Vec<usize> = order[1..].to_vec();
         while h > floor && !pending.is_empty() {
             // 3. Every pending block at h, in parallel (already in margin order).
@@ -306,6 +325,7 @@ pub fn certify_blocks_from(
             solves += c.search.probes;
             h = c.certified_delay();
             results[g] = Some(absorb(results[g].take(), c));
+            setter = g;
             pending = failed[1..].to_vec();
         }
     }
@@ -331,14 +351,21 @@ pub fn certify_blocks_from(
         .collect();
     let (binding, certified) = match unstable {
         Some(u) => (u, 0.0),
-        None => blocks_out
-            .iter()
-            .enumerate()
-            .map(|(i, c)| (i, c.certified_delay()))
-            .fold(
-                (0, f64::INFINITY),
-                |acc, x| if x.1 < acc.1 { x } else { acc },
-            ),
+        None => {
+            let min = blocks_out
+                .iter()
+                .map(Certification::certified_delay)
+                .fold(f64::INFINITY, f64::min);
+            let first_min = blocks_out
+                .iter()
+                .position(|c| c.certified_delay() == min)
+                .unwrap_or(0);
+            if blocks_out[setter].certified_delay() == min {
+                (setter, min)
+            } else {
+                (first_min, min)
+            }
+        }
     };
     BlocksCertification {
         blocks: blocks_out,

@@ -10,20 +10,25 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
+use super::decomposed::{self, Planned};
 use super::ladder::{self, Ladder};
 use super::{load, LoadRequest, Loaded, PipelineError, Progress, ProgressEvent};
-use crate::criteria::blocks::{certify_blocks, Block, BlocksCertification};
-use crate::criteria::certify::{KnownBound, Stop};
+use crate::criteria::blocks::{
+    certify_blocks, certify_blocks_from, likely_binding, BlocksCertification,
+};
+use crate::criteria::certify::{probe_as, KnownBound, Stop};
 use crate::criteria::search::{ProbeResult, SearchSettings};
 use crate::criteria::{BuildContext, Coverage, CriterionError, DelayClass, Registry, SdpOptions};
-use crate::model::summary::system_summary;
-use crate::model::{Formulation, Plant};
+use crate::model::{DelaySystem, Formulation, Plant};
 use crate::report::{
     self, BlockCertificate, Certificate, CrossCheck, ExactInfo, InputInfo, MarginValue, Report,
     Requirement, Rows, SearchInfo, Settings, SystemSummary, Timing, ToolInfo, Verdict,
 };
 use crate::simulate::{simulate_system, SystemRunOptions};
+use crate::spectral::stability::DelayFreeStability;
+use crate::spectral::summary::analyse_split;
 use crate::spectral::{self, DelayMargin, MarginAnalysis, MarginSettings};
+use crate::structure::{decompose, DecomposeMode, Decomposition, Structure};
 
 /// What to certify and how.
 #[derive(Clone, Debug, PartialEq)]
@@ -47,6 +52,8 @@ pub struct CertifyRequest {
     pub time_limit: Option<f64>,
     /// Time budget of `--criterion best`, seconds (ignored by a single criterion).
     pub budget: f64,
+    /// How far the system is split before solving (`--decompose`, default `auto`).
+    pub decompose: DecomposeMode,
 }
 
 impl CertifyRequest {
@@ -62,6 +69,7 @@ impl CertifyRequest {
             simulate: true,
             time_limit: None,
             budget: ladder::DEFAULT_BUDGET,
+            decompose: DecomposeMode::Auto,
         }
     }
 }
@@ -70,7 +78,7 @@ impl CertifyRequest {
 #[derive(Clone, Debug)]
 pub enum MarginOutcome {
     /// The analysis.
-    Computed(MarginAnalysis),
+    Computed(Box<MarginAnalysis>),
     /// The computation failed; the search is then bracketed by `max_delay`.
     Failed(String),
 }
@@ -116,9 +124,14 @@ pub struct CertifyRun {
     pub criterion: CriterionInfo,
     /// The exact delay margin.
     pub margin: MarginOutcome,
-    /// The systems of the blocks the certificate is proven over (one block, the whole system,
-    /// when nothing is decomposed).
-    pub blocks: Vec<crate::model::DelaySystem>,
+    /// The decision at `tau = 0`, with how it was made.
+    pub delay_free: DelayFreeStability,
+    /// The exact split of the closed loop (components, modes).
+    pub structure: Structure,
+    /// The split the certificate is proven over (one full block with `--decompose none`).
+    pub decomposition: Decomposition,
+    /// Each block's exact-margin bracket and proof target.
+    pub planned: Vec<Planned>,
     /// The search and the proven certificate of every block.
     pub certification: BlocksCertification,
     /// The ladder climbed by `--criterion best` (None for a single criterion).
@@ -243,36 +256,61 @@ pub fn certify_with(
     }
     let loaded = load(&request.load)?;
     let sys = &loaded.system;
-    let summary = system_summary(&loaded.topology, sys);
+    let plant = &loaded.topology.plant;
 
-    // 1. The exact delay margin: the bracket's upper end and the soundness reference.
-    progress(&ProgressEvent::Stage("exact delay margin".into()));
+    // 1. The exact split (components, modes), built once: the summary, the decision at tau = 0,
+    // the exact delay margin and the certificate's blocks all come from it.
+    progress(&ProgressEvent::Stage("structure".into()));
     let t0 = Instant::now();
+    let structure = match plant {
+        Plant::Fleet(fleet) => Structure::of_fleet(fleet, sys.formulation),
+        Plant::General(_) => Ok(Structure::of_system(sys)),
+    };
+    let structure = match structure {
+        Ok(st) => st,
+        // No split (an eigenvalue iteration failed): the whole closed loop as one block.
+        Err(_) => Structure::of_system(sys),
+    };
+    let (summary, delay_free) = match analyse_split(&loaded.topology, structure.clone()) {
+        Ok(a) => (a.summary, a.delay_free),
+        Err(e) => (
+            unsplit_summary(plant, sys),
+            DelayFreeStability::Inconclusive {
+                reason: e.to_string(),
+            },
+        ),
+    };
+
+    // 2. The exact delay margin: each block's bracket and the soundness reference.
+    progress(&ProgressEvent::Stage("exact delay margin".into()));
     let margin_settings = MarginSettings::default();
-    let margin = spectral::exact_margin(&loaded.topology.plant, sys, &margin_settings);
+    let margin = spectral::exact_margin_of_split(plant, &structure, &margin_settings);
     let exact_ms = ms(t0);
     let margin = match margin {
-        Ok(m) => MarginOutcome::Computed(m),
+        Ok(m) => MarginOutcome::Computed(Box::new(m)),
         Err(e) => MarginOutcome::Failed(e.to_string()),
     };
-    let bound = match margin.delay_margin() {
-        _ if !summary.delay_free_stable => KnownBound::DelayFreeUnstable,
-        Some(DelayMargin::Finite(t)) => KnownBound::ExactMargin(t),
-        Some(DelayMargin::Unstable) => KnownBound::DelayFreeUnstable,
-        Some(DelayMargin::Infinite) | None => KnownBound::Unbounded,
+    let bound = match (&delay_free, margin.delay_margin()) {
+        (DelayFreeStability::Unstable { .. }, _) => KnownBound::DelayFreeUnstable,
+        (_, Some(DelayMargin::Finite(t))) => KnownBound::ExactMargin(t),
+        (_, Some(DelayMargin::Unstable)) => KnownBound::DelayFreeUnstable,
+        (_, Some(DelayMargin::Infinite) | None) => KnownBound::Unbounded,
     };
 
-    // 2. The search over the blocks, every candidate proven in exact arithmetic.
+    // 3. The search over the blocks, every candidate proven in exact arithmetic.
     let t1 = Instant::now();
-    let blocks = vec![sys.clone()];
-    let block_list: Vec<Block> = blocks
-        .iter()
-        .map(|system| Block {
-            system,
-            bound,
-            target: crate::criteria::certify::Target::System,
-        })
-        .collect();
+    let fleet = match plant {
+        Plant::Fleet(f) => Some(f),
+        Plant::General(_) => None,
+    };
+    let decomposition = decompose(&structure, fleet, sys, request.decompose);
+    let planned = decomposed::plan(&decomposition, plant, margin.analysis(), bound);
+    let block_list = decomposed::search_blocks(&decomposition, &planned);
+    progress(&ProgressEvent::Stage(format!(
+        "certifying {} block(s): {}",
+        block_list.len(),
+        decomposed::summary_line(&decomposition, &structure)
+    )));
     let on_probe = |block: usize, count: usize, delay: f64, r: &ProbeResult| {
         let outcome = match r {
             ProbeResult::Proven { margin } => format!("certified (solver margin {margin:.3e})"),
@@ -299,21 +337,40 @@ pub fn certify_with(
             (criterion, c, None)
         }
         None => {
-            let climb = ladder::climb(
-                sys,
+            // The ladder climbs on the block with the smallest exact margin (its margin is the
+            // fleet's); the other blocks are then checked with the criterion it kept.
+            let Some(f) = likely_binding(&block_list) else {
+                return Err(PipelineError::request(
+                    "input",
+                    "the system has no state to certify",
+                ));
+            };
+            let first = &block_list[f];
+            let climb = ladder::climb_with(
+                &|c, tau| probe_as(first.system, c, tau, &first.target),
                 registry,
                 &context,
-                bound,
+                first.bound,
                 &request.search,
                 request.budget,
                 progress,
             )
             .map_err(|e| PipelineError::request("--criterion", e.to_string()))?;
-            (
-                climb.criterion,
-                BlocksCertification::single(climb.certification),
-                Some(climb.ladder),
-            )
+            let kept = climb.certification.clone();
+            let c = if block_list.len() == 1 {
+                BlocksCertification::single(kept)
+            } else {
+                certify_blocks_from(
+                    &block_list,
+                    climb.criterion.as_ref(),
+                    &request.search,
+                    &stop,
+                    0.0,
+                    &|_, _| kept.clone(),
+                    &on_probe,
+                )
+            };
+            (climb.criterion, c, Some(climb.ladder))
         }
     };
     let coverage = criterion.coverage();
@@ -339,8 +396,11 @@ pub fn certify_with(
         .enumerate()
         .find_map(|(k, b)| b.refused.first().map(|r| (k, r)))
     {
-        let which = if blocks.len() > 1 {
-            format!("block {k}: ")
+        let which = if decomposition.blocks.len() > 1 {
+            format!(
+                "block {k} ({}): ",
+                decomposed::describe(&decomposition.blocks[k], &structure, plant)
+            )
         } else {
             String::new()
         };
@@ -348,14 +408,15 @@ pub fn certify_with(
             what: "--max-memory".into(),
             message: format!(
                 "{which}{why} (the limit of one solve is --max-memory divided by the {} solves run \
-                 at once, --parallel). Certify a fleet whose graph splits into smaller blocks (the \
-                 decomposition), fewer ships, or ask only for the exact margin (`delaycert margin`)",
+                 at once, --parallel). Certify with --decompose auto (the default) so that the \
+                 fleet splits into small blocks, fewer ships, or ask only for the exact margin \
+                 (`delaycert margin`)",
                 request.search.parallel
             ),
         });
     }
 
-    // 3. Soundness and simulation cross-checks.
+    // 4. Soundness: no block, and not the whole, certified beyond its exact margin.
     let mut soundness = Vec::new();
     if let KnownBound::ExactMargin(t) = bound {
         if certified > t {
@@ -364,27 +425,52 @@ pub fn certify_with(
             ));
         }
     }
+    for (k, (c, p)) in certification.blocks.iter().zip(&planned).enumerate() {
+        if let KnownBound::ExactMargin(t) = p.bound {
+            let h = c.certified_delay();
+            if h > t {
+                soundness.push(format!(
+                    "block {k} ({}) certified at {h} s, beyond its exact delay margin {t} s",
+                    decomposed::describe(&decomposition.blocks[k], &structure, plant)
+                ));
+            }
+        }
+    }
+
+    // 5. Simulation cross-checks. Undecomposed: the whole closed loop. Decomposed: the blocks
+    // that decide the answer (the binding one at the certified delay, the one with the smallest
+    // exact margin just beyond that margin), 2 or 4 states for a mode: the whole loop of the Fig. 2
+    // fleet costs 0.9 s to simulate against 25 ms for its two blocks, and a dense simulation of
+    // thousands of states more than the whole certificate. That the blocks compose to the closed
+    // loop is tested apart (the characteristic functions multiply to the whole's).
     let t2 = Instant::now();
     let mut crosschecks = Vec::new();
     if request.simulate && sys.formulation != Formulation::Paper {
-        let mut check = |delay: f64, expect_converge: bool| -> Result<(), PipelineError> {
-            progress(&ProgressEvent::Stage(format!("simulating at {delay} s")));
-            let root = spectral::rightmost_roots(sys, delay, 1)
+        let whole = decomposition.blocks.len() <= 1;
+        let mut check = |system: &DelaySystem,
+                         model: String,
+                         delay: f64,
+                         expect_converge: bool|
+         -> Result<(), PipelineError> {
+            progress(&ProgressEvent::Stage(format!(
+                "simulating {model} at {delay} s"
+            )));
+            let root = spectral::rightmost_roots(system, delay, 1)
                 .ok()
                 .and_then(|r| r.first().map(|z| z.re));
             let opts = SystemRunOptions {
                 expected_rate: root,
                 ..SystemRunOptions::default()
             };
-            let run = simulate_system(sys, delay, &opts)?;
+            let run = simulate_system(system, delay, &opts)?;
             if expect_converge && !run.converged {
                 soundness.push(format!(
-                    "the linear closed loop diverges at the certified delay {delay} s (measured rate {:+.3e} 1/s)",
+                    "the {model} diverges at the certified delay {delay} s (measured rate {:+.3e} 1/s)",
                     run.decay_rate
                 ));
             }
             crosschecks.push(CrossCheck {
-                model: "linear".into(),
+                model,
                 delay,
                 converged: run.converged,
                 decay_rate: run.decay_rate,
@@ -393,16 +479,38 @@ pub fn certify_with(
             });
             Ok(())
         };
+        let block_model = |k: usize| {
+            format!(
+                "linear, block {k}: {}",
+                decomposed::describe(&decomposition.blocks[k], &structure, plant)
+            )
+        };
         if certified > 0.0 {
-            check(certified, true)?;
+            match certification.binding {
+                Some(k) if !whole => check(
+                    &decomposition.blocks[k].system,
+                    block_model(k),
+                    certified,
+                    true,
+                )?,
+                _ => check(sys, "linear".into(), certified, true)?,
+            }
         }
         if let KnownBound::ExactMargin(t) = bound {
-            check(1.05 * t, false)?;
+            match likely_binding(&block_list) {
+                Some(k) if !whole => check(
+                    &decomposition.blocks[k].system,
+                    block_model(k),
+                    1.05 * t,
+                    false,
+                )?,
+                _ => check(sys, "linear".into(), 1.05 * t, false)?,
+            }
         }
     }
     let simulate_ms = ms(t2);
 
-    // 4. The requirement and the verdict.
+    // 6. The requirement and the verdict.
     let required = request.require_delay.or(loaded.topology.required_delay);
     let requirement = required.map(|d| Requirement {
         delay: d,
@@ -418,6 +526,11 @@ pub fn certify_with(
         Some(r) if !r.met && certified > 0.0 => Verdict::RequirementNotMet,
         Some(r) if !r.met => Verdict::NotCertified,
         _ if certified <= 0.0 && undecided_below(f64::INFINITY) => Verdict::Inconclusive,
+        // Stability without delay undecided and nothing proven (a certificate would have
+        // settled it: it proves every delay in [0, h], 0 included).
+        _ if certified <= 0.0 && matches!(delay_free, DelayFreeStability::Inconclusive { .. }) => {
+            Verdict::Inconclusive
+        }
         _ if certified <= 0.0 => Verdict::NotCertified,
         _ => Verdict::Certified,
     };
@@ -434,7 +547,10 @@ pub fn certify_with(
         },
         summary,
         margin,
-        blocks,
+        delay_free,
+        structure,
+        decomposition,
+        planned,
         certification,
         ladder,
         crosschecks,
@@ -527,6 +643,21 @@ fn validate(request: &CertifyRequest) -> Result<(), PipelineError> {
     Ok(())
 }
 
+/// The `system` object when the split failed: sizes only, stability unknown.
+fn unsplit_summary(plant: &Plant, sys: &DelaySystem) -> SystemSummary {
+    SystemSummary {
+        ships: match plant {
+            Plant::Fleet(f) => f.len(),
+            Plant::General(_) => 0,
+        },
+        state_dim: sys.dim(),
+        formulation: sys.formulation,
+        laplacian_eigenvalues: Vec::new(),
+        delay_free_stable: false,
+        spectral_abscissa: f64::NAN,
+    }
+}
+
 fn ms(t: Instant) -> f64 {
     t.elapsed().as_secs_f64() * 1e3
 }
@@ -546,6 +677,7 @@ impl Report {
     pub fn from_run(run: &CertifyRun) -> Report {
         let c = &run.certification;
         let sys = &run.loaded.system;
+        let plant = &run.loaded.topology.plant;
         let certified = c.certified;
         let certificate = c.complete().then(|| Certificate {
             criterion: run.criterion.spec.clone(),
@@ -554,16 +686,16 @@ impl Report {
             blocks: c
                 .blocks
                 .iter()
-                .zip(&run.blocks)
+                .zip(&run.decomposition.blocks)
                 .enumerate()
-                .filter_map(|(k, (b, system))| {
+                .filter_map(|(k, (b, block))| {
                     let pc = b.certificate.as_ref()?;
                     Some(BlockCertificate {
                         block: k,
-                        part: crate::report::BlockKind::Full,
+                        part: decomposed::report_part(&block.part),
                         delay: pc.solution.delay,
-                        E: rows(&system.e),
-                        F: rows(&system.f),
+                        E: rows(&block.system.e),
+                        F: rows(&block.system.f),
                         unknowns: pc
                             .solution
                             .unknowns
@@ -653,7 +785,14 @@ impl Report {
                 simulation: run.request.simulate,
                 allow_inconsistent_spacing: run.request.load.allow_inconsistent_spacing,
                 overrides,
+                decompose: run.request.decompose,
             },
+            decomposition: Some(decomposed::report_section(
+                &run.decomposition,
+                &run.structure,
+                plant,
+                c.binding,
+            )),
             timing_ms: run.timing.clone(),
         }
     }

@@ -16,6 +16,7 @@
 //! decides whether and where to show it.
 
 pub mod certify;
+pub mod decomposed;
 pub mod ladder;
 pub mod load;
 pub mod merge;

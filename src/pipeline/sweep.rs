@@ -424,7 +424,7 @@ struct Sample {
     certified_delay: Option<f64>,
     ratio: Option<f64>,
     meets_requirement: Option<bool>,
-    binding: Option<usize>,
+    binding: Option<String>,
     verdict: Option<Verdict>,
     note: Option<String>,
     soundness: Vec<String>,
@@ -503,10 +503,13 @@ impl Evaluator<'_> {
             (MarginValue::Finite(t), true) => Some(certified / t),
             _ => None,
         };
-        let binding = if run.blocks.len() > 1 {
-            run.certification.binding
-        } else {
-            None
+        let binding = match run.certification.binding {
+            Some(k) if run.decomposition.blocks.len() > 1 => Some(super::decomposed::describe(
+                &run.decomposition.blocks[k],
+                &run.structure,
+                &run.loaded.topology.plant,
+            )),
+            _ => None,
         };
         Ok(Sample {
             exact_margin,
@@ -598,7 +601,7 @@ fn cell_of(index: u64, g: &CellGains, pinning: Option<f64>, s: &Sample) -> Cell 
         certified_delay: s.certified_delay,
         ratio: s.ratio,
         meets_requirement: s.meets_requirement,
-        binding: s.binding,
+        binding: s.binding.clone(),
         verdict: s.verdict,
         note: s.note.clone(),
     }
@@ -985,7 +988,7 @@ fn refine(
         certified_delay: c.certified_delay,
         ratio: c.ratio,
         meets_requirement: c.meets_requirement,
-        binding: c.binding,
+        binding: c.binding.clone(),
         verdict: c.verdict,
         note: c.note.clone(),
         soundness: Vec::new(),
@@ -1086,7 +1089,7 @@ fn refine(
             certified_delay: s.certified_delay,
             ratio: s.ratio,
             meets_requirement: s.meets_requirement,
-            binding: s.binding,
+            binding: s.binding.clone(),
             verdict: s.verdict,
         }),
         false,

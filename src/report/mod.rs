@@ -14,6 +14,7 @@ use serde::{Deserialize, Deserializer, Serialize, Serializer};
 use crate::criteria::search::SearchSettings;
 use crate::criteria::{Coverage, DelayClass};
 use crate::model::Formulation;
+use crate::structure::DecomposeMode;
 
 /// Schema tag of the report this version writes.
 pub const REPORT_SCHEMA: &str = "delaycert.report/2";
@@ -118,6 +119,12 @@ pub enum BlockKind {
         center: [f64; 2],
         /// Radius of the disk (0: exactly the centre).
         radius: f64,
+        /// Every eigenvalue in the disk is real: the 2-state block of a real mode (else the
+        /// 4-state block of a complex pair, proven for every `mu` in the disk).
+        real: bool,
+        /// Eigenvalues of `L_CC` in the disk, with multiplicity (a complex pair counts once: its
+        /// conjugate is covered by the same 4-state block).
+        count: usize,
     },
     /// A strongly connected set of states of a general system (0-based state indices).
     States {
@@ -316,6 +323,58 @@ pub struct Settings {
     /// Gain overrides, when any.
     #[serde(default)]
     pub overrides: Option<Overrides>,
+    /// `--decompose`: how far the system was split before solving (a report written before the
+    /// decomposition existed reads as `none`).
+    #[serde(default = "undecomposed")]
+    pub decompose: DecomposeMode,
+}
+
+fn undecomposed() -> DecomposeMode {
+    DecomposeMode::None
+}
+
+/// How one strongly connected component of the fleet was certified.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct ComponentInfo {
+    /// Position in the topological order of the condensation (0 is the root).
+    pub index: usize,
+    /// Its ships, by name.
+    pub ships: Vec<String>,
+    /// The root component (it listens to no other).
+    pub root: bool,
+    /// The components it listens to directly.
+    pub upstream: Vec<usize>,
+    /// The common pinning gain when every ship of the component has the same one, else null.
+    pub pinning: Option<f64>,
+    /// `modes` (one block per eigenvalue disk, plus the consensus velocity of a pinned root) or
+    /// `whole` (one block of the component's own size).
+    pub treatment: String,
+    /// Why it was certified whole (null when split into modes).
+    pub reason: Option<String>,
+}
+
+/// The split the certificate is proven over (docs/math.md section 4a).
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct DecompositionInfo {
+    /// `--decompose`.
+    pub mode: DecomposeMode,
+    /// One line: ships, components, modes, whole blocks.
+    pub summary: String,
+    /// Per component, in topological order (empty for a general system or `none`).
+    pub components: Vec<ComponentInfo>,
+    /// Number of blocks certified (`certificate.blocks` holds one per block).
+    pub blocks: usize,
+    /// The block that sets the certified delay (index into `certificate.blocks`).
+    pub binding: Option<usize>,
+    /// The binding block in words.
+    pub binding_description: Option<String>,
+    /// The binding block spans an invariant subspace (a sink component, or a mode of a fleet
+    /// pinned alike): by the compression lemma no certificate of the criterion for the whole
+    /// fleet reaches further, so the certified delay is the criterion's supremum for the fleet,
+    /// not only a lower bound.
+    pub supremum: bool,
 }
 
 /// Wall times in milliseconds: the only fields that differ between two runs on the same input.
@@ -366,6 +425,9 @@ pub struct Report {
     pub verdict: Verdict,
     /// Every setting used.
     pub settings: Settings,
+    /// The split the certificate is proven over (null in reports written before it existed).
+    #[serde(default)]
+    pub decomposition: Option<DecompositionInfo>,
     /// Wall times, milliseconds.
     pub timing_ms: Timing,
 }

@@ -126,9 +126,9 @@ pub struct Cell {
     /// Whether the certified delay reaches the required delay; null without a requirement or a
     /// criterion.
     pub meets_requirement: Option<bool>,
-    /// The block whose certified delay sets the cell's, when the system splits into blocks;
-    /// null for a single block.
-    pub binding: Option<usize>,
+    /// The block whose certified delay sets the cell's, in words (`mode mu = 3 of component
+    /// {asv5, asv6}`), when the system splits into blocks; null for a single block.
+    pub binding: Option<String>,
     /// The cell's verdict as `certify` would give it; null with `--criterion none`.
     pub verdict: Option<Verdict>,
     /// Why a number is missing (the exact margin could not be computed), or null.
@@ -190,7 +190,7 @@ pub struct Refined {
     /// As in [`Cell::meets_requirement`].
     pub meets_requirement: Option<bool>,
     /// As in [`Cell::binding`].
-    pub binding: Option<usize>,
+    pub binding: Option<String>,
     /// As in [`Cell::verdict`].
     pub verdict: Option<Verdict>,
 }

@@ -44,8 +44,8 @@ use std::fmt;
 
 pub use crossing::{Crossing, CrossingFrequency, DelayMargin, Direction};
 pub use margin::{
-    delay_margin, exact_margin, fleet_delay_margin, fleet_margin, Confirmation, ConfirmedBy,
-    MarginAnalysis, MarginMethod, MarginSettings,
+    delay_margin, exact_margin, exact_margin_of_split, fleet_delay_margin, fleet_margin,
+    Confirmation, ConfirmedBy, MarginAnalysis, MarginMethod, MarginSettings,
 };
 pub use modal::laplacian_eigenvalues;
 pub use mode::ConsensusMode;

@@ -300,9 +300,7 @@ fn fleet_split(st: &Structure, fleet: &Fleet, mode: DecomposeMode) -> Decomposit
                 let system = component_system(fleet, c);
                 if system.dim() > 0 {
                     blocks.push(CertBlock {
-                        part: Part::Component {
-                            component: c.index,
-                        },
+                        part: Part::Component { component: c.index },
                         multiplicity: 1,
                         system,
                         exact_if_binding: c.sink,

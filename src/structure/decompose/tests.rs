@@ -68,7 +68,14 @@ fn check(fleet: &Fleet, mode: DecomposeMode) -> Result<Decomposition, TestCaseEr
                 prop_assert!(st.components[*component].root && *pin > 0.0);
                 prop_assert_eq!(b.dim(), 1);
             }
-            (Part::Mode { component, b: pin, disk }, _) => {
+            (
+                Part::Mode {
+                    component,
+                    b: pin,
+                    disk,
+                },
+                _,
+            ) => {
                 let c = &st.components[*component];
                 prop_assert_eq!(c.pinned_alike, Some(*pin));
                 prop_assert_eq!(b.multiplicity, disk.count);
@@ -138,9 +145,15 @@ fn a_chain_is_a_velocity_block_and_one_exact_mode_per_follower() {
         let Part::Mode { disk, .. } = blk.part else {
             panic!("{:?}", blk.part)
         };
-        assert_eq!((disk.center, disk.radius, disk.count), (C64::new(1.0, 0.0), 0.0, 1));
+        assert_eq!(
+            (disk.center, disk.radius, disk.count),
+            (C64::new(1.0, 0.0), 0.0, 1)
+        );
         assert_eq!(blk.dim(), 2);
-        assert!(blk.exact_if_binding, "a fleet pinned alike: every mode is exact");
+        assert!(
+            blk.exact_if_binding,
+            "a fleet pinned alike: every mode is exact"
+        );
     }
     // --decompose components: one block per ship, the leader's 1-state reduced block.
     let c = check(&f, DecomposeMode::Components).unwrap();
@@ -250,5 +263,8 @@ fn the_modes_of_the_issues_mode_strings() {
     );
     assert_eq!("none".parse::<DecomposeMode>(), Ok(DecomposeMode::None));
     let e = "modes".parse::<DecomposeMode>().unwrap_err();
-    assert!(e.contains("auto") && e.contains("components") && e.contains("none"), "{e}");
+    assert!(
+        e.contains("auto") && e.contains("components") && e.contains("none"),
+        "{e}"
+    );
 }
