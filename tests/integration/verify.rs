@@ -473,7 +473,9 @@ fn report_of(cert: Option<Certificate>, certified_delay: f64) -> Report {
             simulation: false,
             allow_inconsistent_spacing: false,
             overrides: None,
+            decompose: delaycert::structure::DecomposeMode::None,
         },
+        decomposition: None,
         timing_ms: Timing::default(),
     }
 }
