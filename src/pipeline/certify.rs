@@ -829,7 +829,29 @@ mod tests {
         assert_eq!(*events.lock().unwrap(), run.certification.solves);
         let report = Report::from_run(&run);
         assert_eq!(report.certified_delay, h);
-        assert_eq!(report.certificate.as_ref().unwrap().blocks.len(), 1);
+        // Decomposed (the default): the root's velocity and mode mu = 2, the single-ship
+        // components' modes mu = 1 and 2, the last component's mu = 1 and 3.
+        let blocks = &report.certificate.as_ref().unwrap().blocks;
+        assert_eq!(blocks.len(), 6, "{blocks:?}");
+        let d = report.decomposition.as_ref().expect("decomposition section");
+        assert_eq!(d.summary, "6 ships -> 4 components -> 5 modes");
+        assert!(
+            d.binding_description
+                .as_deref()
+                .is_some_and(|b| b.starts_with("mode mu = 3") && b.ends_with("{asv5, asv6}")),
+            "{:?}",
+            d.binding_description
+        );
+        assert!(d.supremum);
+
+        // The same fleet undecomposed: one full block, the same delay (the decomposition is
+        // exact for a fleet pinned alike: docs/math.md section 4a).
+        request.decompose = DecomposeMode::None;
+        let full = certify(&request, &Registry::builtin(), &crate::pipeline::no_progress)
+            .expect("certify runs");
+        assert_eq!(full.decomposition.blocks.len(), 1);
+        let hf = full.certified_delay();
+        assert!((hf - h).abs() <= 2e-4, "full {hf} vs decomposed {h}");
     }
 
     #[test]

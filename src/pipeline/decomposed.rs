@@ -13,7 +13,7 @@ use crate::criteria::certify::{KnownBound, Target};
 use crate::model::{Fleet, Plant};
 use crate::report::{self, ComponentInfo, DecompositionInfo};
 use crate::spectral::{DelayMargin, MarginAnalysis};
-use crate::structure::{CertBlock, Decomposition, Part, Structure};
+use crate::structure::{BlockKind, CertBlock, Decomposition, Part, Structure};
 use crate::verify::mode::ModeDisk;
 
 /// Ships named in a description before the list is shortened.
@@ -219,7 +219,19 @@ pub fn summary_line(d: &Decomposition, st: &Structure) -> String {
         .iter()
         .filter(|b| matches!(b.part, Part::Component { .. }))
         .collect();
-    let modes = d.mode_count();
+    // Eigenvalues certified by mode blocks, from the exact split (a complex pair counts twice):
+    // a disk's own count treats a real eigenvalue in a complex disk as a pair.
+    let modes: usize = d
+        .blocks
+        .iter()
+        .filter(|b| matches!(b.part, Part::Mode { .. }))
+        .flat_map(|b| b.covers.iter())
+        .filter_map(|&k| st.blocks.get(k))
+        .map(|e| match e.kind {
+            BlockKind::Mode { mu, .. } => e.multiplicity * if mu.im == 0.0 { 1 } else { 2 },
+            _ => 0,
+        })
+        .sum();
     let plural =
         |n: usize, one: &str, many: &str| format!("{n} {}", if n == 1 { one } else { many });
     if st.components.is_empty() {

@@ -39,7 +39,8 @@ fn exact_margin(r: &Report) -> f64 {
 
 #[test]
 fn classic_2x2_certifies_about_0_998() {
-    let (code, r, _) = certify_json("classic-2x2.json", &[]);
+    // The whole 2x2 LMI, as the CVXPY reference solves it.
+    let (code, r, _) = certify_json("classic-2x2.json", &["--decompose", "none"]);
     assert_eq!(code, 0);
     assert_eq!(r.verdict, Verdict::Certified);
     // CVXPY reference: 0.998 (4th digit limited by solver accuracy).
@@ -51,6 +52,48 @@ fn classic_2x2_certifies_about_0_998() {
     assert!((exact_margin(&r) - 6.1725813712).abs() < 1e-6);
     let cons = r.conservatism.unwrap();
     assert!((cons - r.certified_delay / 6.1725813712).abs() < 1e-6);
+}
+
+#[test]
+fn classic_2x2_decomposed_equals_its_binding_scalar_block_alone() {
+    // F is lower triangular: the states split into {x1} (x1' = -2 x1 - x1(t - tau), stable for
+    // every delay since |-1| < 2) and {x2} (x2' = -0.9 x2 - x2(t - tau) - x1(t - tau)), a sink
+    // that binds. By the compression lemma (docs/math.md section 4a) eq. 66 for the whole reaches
+    // exactly as far as for the scalar block: the decomposed certificate must equal the scalar
+    // system certified on its own (a second, independent run), and reach at least the full 2x2
+    // SDP's 0.998 (which stops short by its solver accuracy), below the exact margin.
+    let (code, r, _) = certify_json("classic-2x2.json", &[]);
+    assert_eq!(code, 0);
+    let d = r.decomposition.as_ref().expect("decomposition");
+    assert_eq!(d.blocks, 2);
+    assert_eq!(d.binding_description.as_deref(), Some("states {1}"));
+    assert!(d.supremum, "the sink block {{x2}} is invariant");
+    let dir = tempdir("classic-scalar");
+    let scalar = write(
+        &dir,
+        "scalar.json",
+        r#"{"name": "x2 block", "system": {"E": [[-0.9]], "F": [[-1]]}}"#,
+    );
+    let alone = run(&[
+        "certify".to_string(),
+        scalar.to_string_lossy().into_owned(),
+        "--format".into(),
+        "json".into(),
+        "--no-simulation".into(),
+    ]);
+    assert_eq!(alone.code, 0, "{}", alone.stderr);
+    let alone = report_of(&alone.stdout);
+    assert!(
+        (r.certified_delay - alone.certified_delay).abs() <= 1e-4,
+        "decomposed {} vs the scalar block alone {}",
+        r.certified_delay,
+        alone.certified_delay
+    );
+    assert!(
+        (0.998..6.1725813712).contains(&r.certified_delay),
+        "certified {}",
+        r.certified_delay
+    );
 }
 
 #[test]

@@ -86,7 +86,12 @@ fn every_cell_equals_a_certify_run_with_the_same_gains() {
     assert_eq!(c.exact_margin.finite(), v["exact"]["delay_margin"].as_f64());
     assert_eq!(c.ratio, v["conservatism"].as_f64());
     assert_eq!(c.meets_requirement, v["requirement"]["met"].as_bool());
-    assert_eq!(c.binding, None, "one block until the decomposition lands");
+    // The same binding block as the certify run names.
+    assert_eq!(
+        c.binding.as_deref(),
+        v["decomposition"]["binding_description"].as_str()
+    );
+    assert!(c.binding.is_some(), "a 3-ship ring splits into its modes");
     assert_eq!(map.summary.cells, 4);
     assert!(map.best.is_some());
 }
