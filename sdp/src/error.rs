@@ -92,12 +92,20 @@ impl fmt::Display for SdpError {
                 } else {
                     format!(", {cones} PSD cones")
                 };
+                // Below a second the time says nothing; large ones in short form.
+                let time = if *estimated_seconds >= 1e5 {
+                    format!(" (and about {estimated_seconds:.1e} s)")
+                } else if *estimated_seconds >= 1.0 {
+                    format!(" (and about {estimated_seconds:.0} s)")
+                } else {
+                    String::new()
+                };
                 write!(
                     f,
                     "the SDP is too large for the memory limit: {unknowns} unknowns, LMIs of side up to \
-                     {largest_lmi}{split}; solving it needs an estimated {} of memory (and about \
-                     {estimated_seconds:.0} s), above the limit of {}; raise the limit if the \
-                     machine has that much memory free, or split the problem into smaller LMIs",
+                     {largest_lmi}{split}; solving it needs an estimated {} of memory{time}, above \
+                     the limit of {}; raise the limit if the machine has that much memory free, or \
+                     split the problem into smaller LMIs",
                     crate::estimate::format_bytes(*estimated_bytes),
                     crate::estimate::format_bytes(*limit_bytes),
                 )

@@ -29,7 +29,7 @@ impl From<FormulationArg> for Formulation {
 /// The topology file and how to read it.
 #[derive(clap::Args, Debug, Clone)]
 pub struct LoadArgs {
-    /// Topology file (JSON, docs/formats.md section 1).
+    /// Topology file (JSON, docs/formats.md section 2).
     pub file: String,
     /// Coordinates of E and F.
     #[arg(long, value_enum, default_value_t = FormulationArg::Reduced)]

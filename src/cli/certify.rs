@@ -346,16 +346,16 @@ fn text(run: &CertifyRun, r: &Report, report_path: Option<&str>) -> String {
         let h = down(r.certified_delay, 4);
         let _ = writeln!(
             s,
-            "  certified    {h} s  ({} holds for {}; bracket [{}, {:.6}], {} solves; proven in exact arithmetic, margin {:.3e})",
+            "  certified    {h} s  ({} holds for {}; bracket [{}, {:.6}], {}; proven in exact arithmetic, margin {:.3e})",
             criterion_name(&run.criterion.spec),
             run.criterion.coverage.describe(h.parse().unwrap_or(r.certified_delay)),
             down(r.search.lower, 6),
             r.search.upper,
-            r.search.solves,
+            solves(r.search.solves),
             proven
         );
     } else {
-        let _ = writeln!(s, "  certified    none  ({} solves)", r.search.solves);
+        let _ = writeln!(s, "  certified    none  ({})", solves(r.search.solves));
     }
     if let Some(l) = &run.ladder {
         s.push_str(&ladder_text(l));
@@ -524,6 +524,15 @@ fn ladder_text(l: &delaycert::pipeline::ladder::Ladder) -> String {
 }
 
 /// `eq66` -> `eq. 66` in prose.
+/// "1 solve", "25 solves".
+fn solves(n: usize) -> String {
+    if n == 1 {
+        "1 solve".into()
+    } else {
+        format!("{n} solves")
+    }
+}
+
 fn criterion_name(spec: &str) -> String {
     match spec {
         "eq66" => "eq. 66".into(),

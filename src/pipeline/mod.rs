@@ -7,7 +7,7 @@
 //! - [`certify`]: the exact margin, the criterion's search with every candidate proven, the
 //!   simulation cross-checks and the verdict (the CI gate);
 //! - [`ladder`]: `--criterion best`, criteria of growing strength until the certified delay
-//!   reaches 0.999 of the exact margin or the time budget runs out;
+//!   reaches 0.9995 of the exact margin or the time budget runs out;
 //! - [`verify`]: re-prove a report's certificate without a solver;
 //! - [`sweep`]: the design map over a grid of gains (every cell a certify run), sharded runs;
 //! - [`merge`]: join the shards of a sweep into the unsharded gain map.

@@ -23,8 +23,8 @@
 //!
 //! [`Structure`] is what the rest of the crate consumes: the components (for a fleet) and the
 //! blocks, each a small [`crate::model::DelaySystem`] with what it stands for. The eigenvalue
-//! estimates of `L_CC` are floating point ([`modes`]); rigorous enclosures for proofs are the
-//! next step and live here too.
+//! estimates of `L_CC` are floating point ([`modes`]); the rigorous enclosures a proof rests on
+//! are [`enclosure`], and [`decompose`] builds a certificate's blocks from them.
 
 pub mod blocks;
 pub mod components;

@@ -23,8 +23,8 @@
 //! `k = 0` term.
 //!
 //! The `error` of each eigenvalue is a floating-point estimate of its accuracy (0 when exact),
-//! not a rigorous enclosure; enclosures that a proof can rest on are future work (docs/math.md
-//! section 4a, "Verifying a decomposed certificate").
+//! not a rigorous enclosure; the enclosures a proof rests on are
+//! [`super::enclosure`] (docs/math.md section 4a, "Verifying a decomposed certificate").
 
 use std::f64::consts::PI;
 
