@@ -833,7 +833,10 @@ mod tests {
         // components' modes mu = 1 and 2, the last component's mu = 1 and 3.
         let blocks = &report.certificate.as_ref().unwrap().blocks;
         assert_eq!(blocks.len(), 6, "{blocks:?}");
-        let d = report.decomposition.as_ref().expect("decomposition section");
+        let d = report
+            .decomposition
+            .as_ref()
+            .expect("decomposition section");
         assert_eq!(d.summary, "6 ships -> 4 components -> 5 modes");
         assert!(
             d.binding_description
@@ -847,8 +850,12 @@ mod tests {
         // The same fleet undecomposed: one full block, the same delay (the decomposition is
         // exact for a fleet pinned alike: docs/math.md section 4a).
         request.decompose = DecomposeMode::None;
-        let full = certify(&request, &Registry::builtin(), &crate::pipeline::no_progress)
-            .expect("certify runs");
+        let full = certify(
+            &request,
+            &Registry::builtin(),
+            &crate::pipeline::no_progress,
+        )
+        .expect("certify runs");
         assert_eq!(full.decomposition.blocks.len(), 1);
         let hf = full.certified_delay();
         assert!((hf - h).abs() <= 2e-4, "full {hf} vs decomposed {h}");

@@ -597,9 +597,19 @@ fn time_limit_stops_the_search_and_says_so() {
 /// and what to do, naming --max-memory (exit 2), never an abort.
 #[test]
 fn repro_certify_ring_60_unbounded_memory() {
+    // Decomposed (the default), 60 ships are 59 small mode problems: certified.
     let r = run([
         "certify",
         "tests/repro/certify-ring-60-unbounded-memory.json",
+        "--no-simulation",
+    ]);
+    assert_eq!(r.code, 0, "{}", r.stderr);
+    // The whole 119-state LMI under a 2 GiB limit: solved or refused, never an abort.
+    let r = run([
+        "certify",
+        "tests/repro/certify-ring-60-unbounded-memory.json",
+        "--decompose",
+        "none",
         "--no-simulation",
         "--max-memory",
         "2G",
@@ -628,6 +638,86 @@ fn repro_certify_ring_60_unbounded_memory() {
     ]);
     assert_eq!(bad.code, 2);
     assert!(bad.stderr.contains("--max-memory"), "{}", bad.stderr);
+}
+
+/// Reproducer `tests/repro/certify-ring-13-slow.json` (13 ships on a ring): `certify
+/// --no-simulation` took 98 s, one 25-state SDP per probe. Decomposed (the default) the ring is
+/// one component pinned alike, so its 12 Laplacian modes and the consensus velocity are
+/// certified separately in 2- and 4-state problems; the certificate stays below the exact margin
+/// and reaches the undecomposed one (1.68 s, measured with `--decompose none`).
+#[test]
+fn repro_certify_ring_13_slow() {
+    let r = run([
+        "certify",
+        "tests/repro/certify-ring-13-slow.json",
+        "--no-simulation",
+        "--format",
+        "json",
+    ]);
+    assert_eq!(r.code, 0, "{}", r.stderr);
+    let rep = report_of(&r.stdout);
+    let d = rep.decomposition.as_ref().expect("decomposition");
+    assert_eq!(d.summary, "13 ships -> 1 component -> 12 modes");
+    assert_eq!(d.blocks, rep.certificate.as_ref().unwrap().blocks.len());
+    assert!(rep.search.solves <= 80, "{} solves", rep.search.solves);
+    let exact = exact_margin(&rep);
+    assert!(
+        (1.68..exact).contains(&rep.certified_delay),
+        "certified {} (exact {exact})",
+        rep.certified_delay
+    );
+}
+
+/// SIGINT (Ctrl-C) during a long search: the run ends with the certificate proven so far and
+/// says it was interrupted, never an abort. The 13-ship ring undecomposed takes about 4 s per
+/// solve, so the signal always lands mid-search.
+#[test]
+fn sigint_keeps_the_proven_certificate_and_says_interrupted() {
+    use std::process::{Command, Stdio};
+    let child = Command::new(crate::common::bin())
+        .current_dir(crate::common::root())
+        .args([
+            "certify",
+            "tests/repro/certify-ring-13-slow.json",
+            "--decompose",
+            "none",
+            "--no-simulation",
+            "--format",
+            "json",
+        ])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("start delaycert");
+    std::thread::sleep(std::time::Duration::from_millis(1500));
+    let killed = Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .expect("run kill");
+    assert!(killed.success());
+    let out = child.wait_with_output().expect("delaycert ends");
+    let code = out.status.code();
+    assert!(
+        matches!(code, Some(0 | 1 | 3)),
+        "exit {code:?} (a signal death is None): {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let rep = report_of(&String::from_utf8_lossy(&out.stdout));
+    assert!(
+        rep.search
+            .stopped
+            .as_deref()
+            .is_some_and(|s| s.contains("interrupted")),
+        "{:?}",
+        rep.search
+    );
+    // Whatever was proven is a real certificate below the exact margin.
+    assert!(rep.certified_delay < exact_margin(&rep));
+    if rep.certified_delay > 0.0 {
+        assert!(rep.certificate.is_some());
+    } else {
+        assert_eq!(rep.verdict, Verdict::Inconclusive);
+    }
 }
 
 /// Issue "Trust under bad input and faults", item 5: a report that cannot be written names
