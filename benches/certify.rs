@@ -179,7 +179,7 @@ fn certify_case(label: &str, file: &Path, extra: &[&str], target: Option<f64>, v
     if verify && report.is_file() {
         let v = run(&["verify", report_s.as_str()]);
         let first = v.stdout.lines().next().unwrap_or("").to_string();
-        show(&format!("  verify of its report"), &v, target, &first);
+        show("  verify of its report", &v, target, &first);
     }
 }
 
