@@ -389,8 +389,11 @@ impl Criterion for BesselLegendre {
         delay: f64,
         unknowns: &Unknowns,
     ) -> Result<Vec<Condition>, ShapeError> {
-        let (e, f) = lkf::binary64_system(sys)?;
-        lkf::exact_conditions(&theorem(&e, &f, delay, self.order, self.ends), unknowns)
+        lkf::exact_conditions_of(
+            sys,
+            &|e, f| theorem(e, f, delay, self.order, self.ends),
+            unknowns,
+        )
     }
 
     fn settings(&self) -> serde_json::Value {

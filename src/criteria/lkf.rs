@@ -32,6 +32,7 @@ use sdp::{
 };
 
 use super::{Condition, Sense, ShapeError, Solution, SolveOutcome, Unknowns};
+use crate::exact::dyadic::Dyadic;
 use crate::exact::DyadicMatrix;
 
 /// A coefficient of one block of a structure row: a scalar times the identity, or a matrix.
@@ -571,13 +572,101 @@ pub fn dyadic(m: &Mat<f64>) -> DyadicMatrix {
 /// every unknown's own positivity is part of [`Theorem::lmis`] already, so this is one
 /// [`Condition`] per LMI, in order. Unknowns must be finite (the caller has checked).
 pub fn exact_conditions(th: &Theorem, unknowns: &Unknowns) -> Result<Vec<Condition>, ShapeError> {
+    exact_conditions_mapped(th, unknowns, &|m| dyadic(m))
+}
+
+/// The conditions of the theorem `build(E, F)` for an exact system whose entries need not be
+/// binary64 numbers: a mode block at a point of its eigenvalue disk (`-eta2 (mu + b)` is a
+/// product of binary64 numbers, exact as a dyadic rational but not as a binary64,
+/// [`crate::verify::mode`]). A binary64 system goes the direct way ([`exact_conditions`]).
+///
+/// Otherwise the theorem is built once with every entry of E and F replaced by a distinct
+/// **marker** (a binary64 value near 2^900 that no delay, rate or small integer equals), and
+/// while the structure matrices are converted to dyadic rationals each marker is replaced by the
+/// exact entry it stands for. This is exact because structure rows only *copy* entries of E and
+/// F ([`Layout::row`], module doc): a marker that arrived in a structure matrix through
+/// arithmetic would no longer equal a marker, and is refused, as is a marker value among the
+/// theorem's scalars. The unknowns, factors and scales do not depend on E and F.
+pub fn exact_conditions_of(
+    sys: &super::ExactSystem,
+    build: &dyn Fn(&Mat<f64>, &Mat<f64>) -> Theorem,
+    unknowns: &Unknowns,
+) -> Result<Vec<Condition>, ShapeError> {
+    if let Ok((e, f)) = binary64_system(sys) {
+        return exact_conditions(&build(&e, &f), unknowns);
+    }
+    let n = sys.n;
+    // Marker k (E entries first, then F's): 2^900 (1 + (k + 1) 2^-40), exact and distinct.
+    let marker = |k: usize| (2f64).powi(900) * (1.0 + (k as f64 + 1.0) * (2f64).powi(-40));
+    let em = Mat::from_fn(n, n, |i, j| marker(i * n + j));
+    let fm = Mat::from_fn(n, n, |i, j| marker(n * n + i * n + j));
+    let first = marker(0);
+    let last = marker(2 * n * n - 1);
+    let exact_of = |v: f64| -> Option<Dyadic> {
+        if !(first..=last).contains(&v) {
+            return None;
+        }
+        let k = ((v / (2f64).powi(900) - 1.0) * (2f64).powi(40)).round() as usize;
+        if k == 0 || marker(k - 1) != v {
+            return None;
+        }
+        let k = k - 1;
+        Some(if k < n * n {
+            sys.e.get(k / n, k % n)
+        } else {
+            sys.f.get((k - n * n) / n, k % n)
+        })
+    };
+    let th = build(&em, &fm);
+    let bad = std::cell::Cell::new(false);
+    let convert = |m: &Mat<f64>| -> DyadicMatrix {
+        let (r, c) = (m.nrows(), m.ncols());
+        let values: Vec<Dyadic> = (0..r * c)
+            .map(|k| {
+                let v = m[(k / c, k % c)];
+                match exact_of(v) {
+                    Some(x) => x,
+                    None => {
+                        if v.abs() >= (2f64).powi(899) {
+                            // Near the markers but not one: arithmetic on a marker.
+                            bad.set(true);
+                        }
+                        Dyadic::from_f64(v)
+                    }
+                }
+            })
+            .collect();
+        DyadicMatrix::from_dyadics(r, c, &values)
+    };
+    let out = exact_conditions_mapped(&th, unknowns, &convert)?;
+    let scalar_marker = th
+        .lmis
+        .iter()
+        .flat_map(|l| l.terms.iter().flat_map(|t| t.factors.iter()))
+        .any(|f| f.abs() >= (2f64).powi(899));
+    if bad.get() || scalar_marker {
+        return Err(ShapeError {
+            field: "E".into(),
+            message: "the theorem computes with the entries of E or F instead of copying them; \
+                      it cannot be proven for a system whose entries are not binary64 numbers"
+                .into(),
+        });
+    }
+    Ok(out)
+}
+
+fn exact_conditions_mapped(
+    th: &Theorem,
+    unknowns: &Unknowns,
+    structure: &dyn Fn(&Mat<f64>) -> DyadicMatrix,
+) -> Result<Vec<Condition>, ShapeError> {
     let values = lookup(th, unknowns, |m| Ok(dyadic(m)))?;
     let mut out = Vec::with_capacity(th.lmis.len());
     for lmi in &th.lmis {
         let mut sum = DyadicMatrix::zeros(lmi.size, lmi.size);
         for t in &lmi.terms {
-            let l = dyadic(&t.left);
-            let r = dyadic(&t.right);
+            let l = structure(&t.left);
+            let r = structure(&t.right);
             let mut x = l.transpose().mul(&values[t.var]).mul(&r);
             if t.symmetrise {
                 x = x.add(&x.transpose());
@@ -642,6 +731,61 @@ mod tests {
         };
         th.lmis = vec![th.positive(0), th.positive(1), phi];
         (th, a, b)
+    }
+
+    /// The toy theorem for any `A`, `B` (the builder `exact_conditions_of` is handed).
+    fn toy_of(a: &Mat<f64>, b: &Mat<f64>) -> Theorem {
+        let (mut th, _, _) = toy();
+        let lay = Layout { n: 2, blocks: 2 };
+        let f0 = lay.row(&[(0, Coef::Matrix(a)), (1, Coef::Matrix(b))]);
+        th.lmis[2].terms[0] = Term::he(0, &lay.e(0), &f0, &[1.0]);
+        th
+    }
+
+    #[test]
+    fn conditions_of_a_system_that_is_not_binary64_are_its_exact_matrices() {
+        // A with the entry 0.1 x 0.3 (exact as a dyadic rational, not a binary64 number): the
+        // markers must carry it into Phi = -[[A^T P + P A, P B], [B^T P, -Q]] unchanged, as the
+        // product computed here independently in exact arithmetic.
+        let d = Dyadic::from_f64;
+        let a01 = d(0.1).mul(&d(0.3));
+        let a_exact = DyadicMatrix::from_dyadics(2, 2, &[d(-1.0), a01, d(0.0), d(-2.0)]);
+        let b_exact = dyadic(&mat![[0.1, 0.0], [0.3, 0.2]]);
+        let sys = super::super::ExactSystem {
+            n: 2,
+            e: a_exact.clone(),
+            f: b_exact.clone(),
+        };
+        assert!(
+            binary64_system(&sys).is_err(),
+            "the test needs a non-binary64 entry"
+        );
+        let p = mat![[2.0, 0.25], [0.25, 1.5]];
+        let q = mat![[1.0, -0.125], [-0.125, 0.75]];
+        let unknowns: Unknowns = [("P".to_string(), p.clone()), ("Q".to_string(), q.clone())]
+            .into_iter()
+            .collect();
+        let got = exact_conditions_of(&sys, &|e, f| toy_of(e, f), &unknowns).unwrap();
+        let (pd, qd) = (dyadic(&p), dyadic(&q));
+        let tl = a_exact.transpose().mul(&pd).add(&pd.mul(&a_exact));
+        let tr = pd.mul(&b_exact);
+        let br = qd.neg();
+        let mut want = Vec::with_capacity(16);
+        for i in 0..4 {
+            for j in 0..4 {
+                let v = match (i < 2, j < 2) {
+                    (true, true) => tl.get(i, j).add(&qd.get(i, j)),
+                    (true, false) => tr.get(i, j - 2),
+                    (false, true) => tr.get(j, i - 2),
+                    (false, false) => br.get(i - 2, j - 2),
+                };
+                want.push(Dyadic::zero().sub(&v));
+            }
+        }
+        assert_eq!(got[2].matrix, DyadicMatrix::from_dyadics(4, 4, &want));
+        // A theorem that computes with E (here 2 E) instead of copying it is refused.
+        let doubled = exact_conditions_of(&sys, &|e, f| toy_of(&(e * 2.0), f), &unknowns);
+        assert!(doubled.is_err());
     }
 
     #[test]

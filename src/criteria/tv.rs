@@ -160,8 +160,7 @@ impl Criterion for TimeVarying {
         delay: f64,
         unknowns: &Unknowns,
     ) -> Result<Vec<Condition>, ShapeError> {
-        let (e, f) = lkf::binary64_system(sys)?;
-        lkf::exact_conditions(&self.theorem(&e, &f, delay), unknowns)
+        lkf::exact_conditions_of(sys, &|e, f| self.theorem(e, f, delay), unknowns)
     }
 
     fn settings(&self) -> serde_json::Value {

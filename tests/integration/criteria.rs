@@ -308,6 +308,51 @@ fn best_climbs_to_0_9995_on_the_classic_example_and_verify_proves_it() {
     assert!(v.stdout.contains("VALID"), "{}", v.stdout);
 }
 
+/// Issue "A ladder of criteria" targets, on the decomposition: `best` reaches 0.999 of the exact
+/// margin on every shipped fleet (uniform pinning) and 0.99 with unequal pinning, and never
+/// exceeds it. Regression: before the lkf criteria could prove a mode block (its entries
+/// `-eta2 (mu + b)` are not binary64 numbers), every rung above eq. 66 certified nothing on a
+/// decomposed fleet ("E: has an entry that is not a binary64 number").
+#[test]
+fn best_reaches_0_999_of_exact_on_every_shipped_topology_decomposed() {
+    let mut files: Vec<_> = std::fs::read_dir(crate::common::root().join("topologies"))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| !p.to_string_lossy().contains("printed"))
+        .collect();
+    files.sort();
+    let mut cases: Vec<(String, Vec<String>, f64)> = files
+        .iter()
+        .map(|f| (f.display().to_string(), Vec::new(), 0.999))
+        .collect();
+    cases.push((
+        topology("tao2025-fig2.json").display().to_string(),
+        vec!["--pinning".into(), "0.8,0.5,0.9,0.7,0.6,1.0".into()],
+        0.99,
+    ));
+    for (file, extra, ratio) in cases {
+        let mut args = vec![
+            "certify".to_string(),
+            file.clone(),
+            "--criterion".into(),
+            "best".into(),
+            "--no-simulation".into(),
+            "--format".into(),
+            "json".into(),
+        ];
+        args.extend(extra.iter().cloned());
+        let r = run(&args);
+        assert_eq!(r.code, 0, "{file} {extra:?}: {}", r.stderr);
+        let rep = report_of(&r.stdout);
+        let exact = rep.exact.delay_margin.finite().expect("finite margin");
+        assert!(
+            rep.certified_delay >= ratio * exact && rep.certified_delay < exact,
+            "{file} {extra:?}: certified {} vs exact {exact}",
+            rep.certified_delay
+        );
+    }
+}
+
 #[test]
 fn junit_names_the_kept_rung_and_the_class_with_best() {
     let r = run([
