@@ -6,6 +6,7 @@ mod common;
 mod certify;
 mod criteria;
 mod criterion_plugin;
+mod decompose;
 mod inspect;
 mod margin;
 mod model;
