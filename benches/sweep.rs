@@ -3,10 +3,10 @@
 //! cells per second and the target.
 //!
 //! - Fig. 2, 200 x 200, exact margin only (`--criterion none`): target <= 5 s;
-//! - Fig. 2, 40 x 40, eq. 66: target <= 10 s (waits on the decomposition: one certificate of
-//!   the undecomposed N = 11 system is about 1-3 s; `quick` runs 4 x 4 and extrapolates);
-//! - 100-ship fleet (ring with chords, B = 0.8 I), 20 x 20, eq. 66: target <= 60 s (waits on the
-//!   decomposition: N = 199 undecomposed is not run, the bench says so);
+//! - Fig. 2, 40 x 40, eq. 66: target <= 10 s (decomposed, each cell 2- and 4-state LMIs;
+//!   `quick` runs 4 x 4 and extrapolates);
+//! - 100-ship fleet (ring with chords, B = 0.8 I), 20 x 20, eq. 66: target <= 60 s (decomposed
+//!   into its Laplacian modes);
 //! - the 100-ship fleet, 20 x 20, exact margin only.
 
 use std::time::Instant;
@@ -95,7 +95,7 @@ fn main() {
     );
     let n = if quick { 4 } else { 40 };
     run(
-        &format!("Fig. 2, {n} x {n}, eq. 66 (undecomposed, N = 11)"),
+        &format!("Fig. 2, {n} x {n}, eq. 66 (decomposed)"),
         fig2,
         Grid {
             eta1: axis(Gain::Eta1, &format!("0.2:2:{n}")),
@@ -119,9 +119,16 @@ fn main() {
         60.0,
         1.0,
     );
-    println!(
-        "100 ships, 20 x 20, eq. 66: not run (one undecomposed N = 199 eq. 66 certificate is \
-         beyond a bench run: 12 ships, N = 23, already take 16 s; waits on the decomposition into \
-         2- and 4-state blocks)"
+    run(
+        "100 ships, 20 x 20, eq. 66 (decomposed)",
+        &ships,
+        Grid {
+            eta1: axis(Gain::Eta1, "0.2:2:20"),
+            eta2: axis(Gain::Eta2, "0.2:2:20"),
+            pinning: None,
+        },
+        "eq66",
+        60.0,
+        1.0,
     );
 }
