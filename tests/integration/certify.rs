@@ -640,6 +640,60 @@ fn repro_certify_ring_60_unbounded_memory() {
     assert!(bad.stderr.contains("--max-memory"), "{}", bad.stderr);
 }
 
+/// Regression (found while documenting): on a dense 260-state system whose stability without
+/// delay the exact tests cannot decide at that size (`inspect` says UNDECIDED, exit 3), `certify`
+/// printed "E + F NOT Hurwitz", "unstable without delay" and exited 1, a false "no". It must not
+/// claim instability it did not prove: here the full LMI is refused by the memory guard (exit 2),
+/// naming --max-memory.
+#[test]
+fn undecided_delay_free_stability_is_not_reported_as_unstable() {
+    let n = 260;
+    let mut state = 0x9E37_79B9_7F4A_7C15u64;
+    let mut small = || {
+        state = state
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        ((state >> 11) as f64 / (1u64 << 53) as f64 - 0.5) * 2e-3
+    };
+    let mut rows = |diag: f64| -> String {
+        let rows: Vec<String> = (0..n)
+            .map(|i| {
+                let r: Vec<String> = (0..n)
+                    .map(|j| {
+                        if i == j {
+                            diag.to_string()
+                        } else {
+                            small().to_string()
+                        }
+                    })
+                    .collect();
+                format!("[{}]", r.join(","))
+            })
+            .collect();
+        format!("[{}]", rows.join(","))
+    };
+    let (e, f) = (rows(-2.0), rows(0.5));
+    let dir = tempdir("dense260");
+    let file = write(
+        &dir,
+        "dense260.json",
+        &format!(r#"{{"name": "dense-260", "system": {{"E": {e}, "F": {f}}}}}"#),
+    );
+    let r = run(["certify", file.to_str().unwrap(), "--no-simulation"]);
+    assert_ne!(r.code, 1, "a false no: {}{}", r.stdout, r.stderr);
+    for claim in ["NOT Hurwitz", "unstable without delay"] {
+        assert!(
+            !r.stdout.contains(claim) && !r.stderr.contains(claim),
+            "claims {claim:?}: {}{}",
+            r.stdout,
+            r.stderr
+        );
+    }
+    if r.code == 2 {
+        assert!(r.stderr.contains("--max-memory"), "{}", r.stderr);
+    }
+}
+
 /// Reproducer `tests/repro/certify-ring-13-slow.json` (13 ships on a ring): `certify
 /// --no-simulation` took 98 s, one 25-state SDP per probe. Decomposed (the default) the ring is
 /// one component pinned alike, so its 12 Laplacian modes and the consensus velocity are
