@@ -311,6 +311,32 @@ pub fn certify_with(
         block_list.len(),
         decomposed::summary_line(&decomposition, &structure)
     )));
+    // Blocks too large for any LMI the memory limit allows, refused before their SDP is built.
+    if let Some(limit) = request.sdp.max_memory {
+        if let Some((k, b)) = decomposition
+            .blocks
+            .iter()
+            .enumerate()
+            .filter(|(_, b)| full_lmi_memory_lower_bound(b.dim()) > limit as f64)
+            .max_by_key(|(_, b)| b.dim())
+        {
+            let need = full_lmi_memory_lower_bound(b.dim());
+            return Err(PipelineError::Resource {
+                what: "--max-memory".into(),
+                message: format!(
+                    "block {k} ({}): one LMI over {} states needs an estimated {} of memory at \
+                     least (eq. 66 measured 10.3 GiB at 81 states, growing as N^4), above the limit of {} for \
+                     one solve (--max-memory divided by the {} solves run at once, --parallel); {}",
+                    decomposed::describe(b, &structure, plant),
+                    b.dim(),
+                    sdp::format_bytes(need as u64),
+                    sdp::format_bytes(limit),
+                    request.search.parallel,
+                    too_large_advice(request, matches!(b.part, crate::structure::Part::Component { .. })),
+                ),
+            });
+        }
+    }
     let on_probe = |block: usize, count: usize, delay: f64, r: &ProbeResult| {
         let outcome = match r {
             ProbeResult::Proven { margin } => format!("certified (solver margin {margin:.3e})"),
@@ -396,10 +422,12 @@ pub fn certify_with(
         .enumerate()
         .find_map(|(k, b)| b.refused.first().map(|r| (k, r)))
     {
-        let which = if decomposition.blocks.len() > 1 {
+        let block = &decomposition.blocks[k];
+        let which = if decomposition.blocks.len() > 1 || block.part != crate::structure::Part::Full
+        {
             format!(
                 "block {k} ({}): ",
-                decomposed::describe(&decomposition.blocks[k], &structure, plant)
+                decomposed::describe(block, &structure, plant)
             )
         } else {
             String::new()
@@ -408,10 +436,9 @@ pub fn certify_with(
             what: "--max-memory".into(),
             message: format!(
                 "{which}{why} (the limit of one solve is --max-memory divided by the {} solves run \
-                 at once, --parallel). Certify with --decompose auto (the default) so that the \
-                 fleet splits into small blocks, fewer ships, or ask only for the exact margin \
-                 (`delaycert margin`)",
-                request.search.parallel
+                 at once, --parallel). To go on: {}",
+                request.search.parallel,
+                too_large_advice(request, matches!(block.part, crate::structure::Part::Component { .. }))
             ),
         });
     }
@@ -641,6 +668,32 @@ fn validate(request: &CertifyRequest) -> Result<(), PipelineError> {
         }
     }
     Ok(())
+}
+
+/// Smallest memory a full Lyapunov-Krasovskii LMI over `n` states can take, bytes: a quarter of
+/// eq. 66's measured peak (169 MB at 31 states, growing as `n^4`: 10.3 GiB measured at 81,
+/// `sdp/README.md`), so that it never exceeds what a solve really takes (every other criterion
+/// is larger than eq. 66 at the same size). Checked before a problem is even built: building
+/// the SDP of a 2,000-state block alone took minutes and gigabytes before the solver's own
+/// estimate could refuse it.
+pub fn full_lmi_memory_lower_bound(n: usize) -> f64 {
+    169.0e6 / 4.0 * (n as f64 / 31.0).powi(4)
+}
+
+/// What to do when a block is too large for one LMI, for the refusal message.
+fn too_large_advice(request: &CertifyRequest, whole: bool) -> String {
+    if request.decompose != DecomposeMode::Auto {
+        "certify with --decompose auto (the default) so that the fleet splits into small blocks, \
+         fewer ships, or ask only for the exact margin (`delaycert margin`)"
+            .into()
+    } else if whole {
+        "this strongly connected component is certified whole because its ships are pinned \
+         unequally: pin them alike (it then splits into its Laplacian modes), split it into \
+         smaller components, or ask only for the exact margin (`delaycert margin`)"
+            .into()
+    } else {
+        "use fewer ships, or ask only for the exact margin (`delaycert margin`)".into()
+    }
 }
 
 /// The `system` object when the split failed: sizes only, stability unknown.

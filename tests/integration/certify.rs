@@ -774,6 +774,53 @@ fn sigint_keeps_the_proven_certificate_and_says_interrupted() {
     }
 }
 
+/// Issue "Trust under bad input and faults", done-when: rings of 60, 200 and 1,000 ships with
+/// unequal pinning (one strongly connected component that cannot split into modes) end with a
+/// clear message naming the component, its size and what to do (exit 2), not a hang: building
+/// the 1,999-state SDP alone took 194 s and 3.4 GB before the memory guard could refuse it.
+#[test]
+fn unequally_pinned_rings_too_large_for_one_lmi_are_refused_at_once() {
+    let dir = tempdir("unequal-rings");
+    for n in [60usize, 200, 1000] {
+        let edges: Vec<String> = (0..n)
+            .map(|i| format!(r#"{{"from": {}, "to": {}}}"#, i + 1, (i + 1) % n + 1))
+            .collect();
+        let pinning: Vec<String> = (0..n)
+            .map(|i| format!("{}", 0.5 + 0.5 * ((i * 7) % 11) as f64 / 11.0))
+            .collect();
+        let file = write(
+            &dir,
+            &format!("ring-{n}.json"),
+            &format!(
+                r#"{{"name": "ring-{n}", "graph": {{"edges": [{}]}}, "controller": {{"eta1": 0.73, "eta2": 1.02, "pinning": [{}]}}}}"#,
+                edges.join(", "),
+                pinning.join(", ")
+            ),
+        );
+        let r = run([
+            "certify",
+            file.to_str().unwrap(),
+            "--no-simulation",
+            "--max-memory",
+            "4G",
+        ]);
+        assert_eq!(r.code, 2, "ring of {n}: {}{}", r.stdout, r.stderr);
+        for needle in [
+            "--max-memory",
+            "whole",
+            &format!("({} states)", 2 * n - 1),
+            "pinned unequally",
+            "estimated",
+        ] {
+            assert!(
+                r.stderr.contains(needle),
+                "ring of {n}: no {needle:?} in {}",
+                r.stderr
+            );
+        }
+    }
+}
+
 /// Issue "Trust under bad input and faults", item 5: a report that cannot be written names
 /// --report, the result is still printed, and a previous report at that path survives.
 #[test]
