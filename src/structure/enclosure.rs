@@ -435,6 +435,15 @@ fn whole(n: usize, why: &str) -> Enclosure {
 /// one of `disks`, from an independent computation of proven disks (what `verify` runs).
 /// A real disk must hold only real eigenvalues. Returns the reason when it does not.
 pub fn covers(c: &Component, disks: &[Disk]) -> Result<(), String> {
+    cover_usage(c, disks).map(|_| ())
+}
+
+/// [`covers`], and for each of `disks` how many of the independently proven eigenvalue disks
+/// were placed in it (each in the first of `disks` that contains it whole and may hold it): a
+/// disk with none holds no eigenvalue that an earlier disk does not already cover (a redundant
+/// block of a certificate).
+pub fn cover_usage(c: &Component, disks: &[Disk]) -> Result<Vec<usize>, String> {
+    let mut usage = vec![0usize; disks.len()];
     let n = c.len();
     let inside = |z: C64, r: f64, d: &Disk| {
         let dist = (z - d.center).norm();
@@ -446,10 +455,11 @@ pub fn covers(c: &Component, disks: &[Disk]) -> Result<(), String> {
     if n == 1 {
         let l = C64::new(c.laplacian[(0, 0)], 0.0);
         if c.root {
-            return Ok(());
+            return Ok(usage);
         }
-        return if disks.iter().any(|d| inside(l, 0.0, d)) {
-            Ok(())
+        return if let Some(k) = disks.iter().position(|d| inside(l, 0.0, d)) {
+            usage[k] += 1;
+            Ok(usage)
         } else {
             Err(format!(
                 "the eigenvalue {} of component {} lies in no mode disk of the certificate",
@@ -481,10 +491,12 @@ pub fn covers(c: &Component, disks: &[Disk]) -> Result<(), String> {
             continue;
         }
         let real_here = proven.symmetric || (isolated[i] && z.im == 0.0);
-        let ok = disks
+        let holder = disks
             .iter()
-            .any(|d| (inside(z, r, d) || inside(z.conj(), r, d)) && (!d.real || real_here));
-        if !ok {
+            .position(|d| (inside(z, r, d) || inside(z.conj(), r, d)) && (!d.real || real_here));
+        if let Some(k) = holder {
+            usage[k] += 1;
+        } else {
             return Err(format!(
                 "component {}: the eigenvalue near {} (proven within {r:.1e}) lies in no mode disk of the \
                  certificate{}",
@@ -504,7 +516,7 @@ pub fn covers(c: &Component, disks: &[Disk]) -> Result<(), String> {
             c.index
         ));
     }
-    Ok(())
+    Ok(usage)
 }
 
 fn show(z: C64) -> String {

@@ -22,7 +22,7 @@ use std::fmt;
 use faer::Mat;
 use serde::Serialize;
 
-use crate::criteria::{Criterion, ExactSystem, Sense, ShapeError, Unknowns};
+use crate::criteria::{Condition, Criterion, ExactSystem, Sense, ShapeError, Unknowns};
 use crate::exact::definite::{prove_positive_definite, Definiteness, Obstruction};
 use crate::exact::dyadic::{ratio_down, Dyadic, DyadicMatrix};
 use crate::model::DelaySystem;
@@ -349,12 +349,6 @@ pub fn prove(
             return Ok(fail(msg));
         }
         let negative = c.sense == Sense::NegativeDefinite;
-        let (definite, sign) = if negative {
-            ("negative definite", -1.0)
-        } else {
-            ("positive definite", 1.0)
-        };
-        let extreme = if negative { "largest" } else { "smallest" };
         match prove_positive_definite(&c.matrix) {
             Definiteness::Proven { num, den } => {
                 let lower = ratio_down(&num, &den.mul(&Dyadic::from_f64(c.scale)));
@@ -364,38 +358,7 @@ pub fn prove(
                     lower,
                 });
             }
-            Definiteness::NotProven(Obstruction::NonPositiveDiagonal { index, value }) => {
-                let place = match c.block {
-                    Some(n) => format!(
-                        "{}[{index}][{index}] ({})",
-                        base_name(&c.name),
-                        block_of(index, n)
-                    ),
-                    None => format!("{}[{index}][{index}]", c.name),
-                };
-                let entry = sign * value / c.scale;
-                let want = if negative { "< 0" } else { "> 0" };
-                return Ok(fail(format!(
-                    "{} is not {definite}: its diagonal entry {place} = {entry:e} is not {want}",
-                    c.name
-                )));
-            }
-            Definiteness::NotProven(Obstruction::Unproven { estimate }) => {
-                let value = sign * estimate / c.scale;
-                return Ok(fail(if estimate <= 0.0 {
-                    format!(
-                        "{} is not {definite}: its {extreme} eigenvalue is about {value:+.3e} \
-                         (floating-point estimate; the exact test failed)",
-                        c.name
-                    )
-                } else {
-                    format!(
-                        "{} could not be proven {definite}: its {extreme} eigenvalue, about {value:.3e}, \
-                         is too close to 0 relative to its largest for an exact proof",
-                        c.name
-                    )
-                }));
-            }
+            Definiteness::NotProven(obstruction) => return Ok(fail(not_proven(c, &obstruction))),
         }
     }
     let margin = bounds.iter().map(|b| b.lower).fold(f64::INFINITY, f64::min);
@@ -404,6 +367,52 @@ pub fn prove(
         margin,
         bounds,
     }))
+}
+
+/// Why condition `c` is not proven, in words: its nonpositive diagonal entry (exact), or the
+/// floating-point estimate of its extreme eigenvalue when the exact test failed.
+pub(crate) fn not_proven(c: &Condition, obstruction: &Obstruction) -> String {
+    let negative = c.sense == Sense::NegativeDefinite;
+    let (definite, sign) = if negative {
+        ("negative definite", -1.0)
+    } else {
+        ("positive definite", 1.0)
+    };
+    let extreme = if negative { "largest" } else { "smallest" };
+    match *obstruction {
+        Obstruction::NonPositiveDiagonal { index, value } => {
+            let place = match c.block {
+                Some(n) => format!(
+                    "{}[{index}][{index}] ({})",
+                    base_name(&c.name),
+                    block_of(index, n)
+                ),
+                None => format!("{}[{index}][{index}]", c.name),
+            };
+            let entry = sign * value / c.scale;
+            let want = if negative { "< 0" } else { "> 0" };
+            format!(
+                "{} is not {definite}: its diagonal entry {place} = {entry:e} is not {want}",
+                c.name
+            )
+        }
+        Obstruction::Unproven { estimate } => {
+            let value = sign * estimate / c.scale;
+            if estimate <= 0.0 {
+                format!(
+                    "{} is not {definite}: its {extreme} eigenvalue is about {value:+.3e} \
+                     (floating-point estimate; the exact test failed)",
+                    c.name
+                )
+            } else {
+                format!(
+                    "{} could not be proven {definite}: its {extreme} eigenvalue, about {value:.3e}, \
+                     is too close to 0 relative to its largest for an exact proof",
+                    c.name
+                )
+            }
+        }
+    }
 }
 
 /// `M(tau = 0.9)` -> `M`.
@@ -417,7 +426,7 @@ fn block_of(k: usize, n: usize) -> String {
 }
 
 /// Describes the first asymmetric pair of a condition matrix, if any.
-fn asymmetry(name: &str, m: &DyadicMatrix) -> Option<String> {
+pub(crate) fn asymmetry(name: &str, m: &DyadicMatrix) -> Option<String> {
     let n = m.rows;
     for i in 0..n {
         for j in i + 1..n {

@@ -217,7 +217,16 @@ pub fn prove_mode_disk(
         }
     }
     let mut bounds = Vec::with_capacity(k0.len());
+    let centre = |reason: String| {
+        format!(
+            "{reason}, at mu = {} (the disk's centre)",
+            show(mode.center)
+        )
+    };
     for (c, v) in k0.iter().zip(&variation) {
+        if let Some(why) = super::asymmetry(&c.name, &c.matrix) {
+            return fail(why);
+        }
         let negative = c.sense == Sense::NegativeDefinite;
         match prove_positive_definite(&c.matrix) {
             Definiteness::Proven { num, den } => {
@@ -238,17 +247,8 @@ pub fn prove_mode_disk(
                     lower: (slack / c.scale).next_down().max(0.0),
                 });
             }
-            Definiteness::NotProven(_) => {
-                return fail(format!(
-                    "{} could not be proven {} at mu = {} (the disk's centre)",
-                    c.name,
-                    if negative {
-                        "negative definite"
-                    } else {
-                        "positive definite"
-                    },
-                    show(mode.center)
-                ));
+            Definiteness::NotProven(obstruction) => {
+                return fail(centre(super::not_proven(c, &obstruction)));
             }
         }
     }
