@@ -94,10 +94,10 @@ fn render(
     informational: &[&'static str],
 ) -> Result<ExitCode, CliError> {
     let path = args.file.as_str();
-    let (bound_to, unbound) = match binding {
-        Some(Binding::Bound { path }) => (Some(path.as_str()), None),
-        Some(Binding::Unbound { reason }) => (None, Some(reason.as_str())),
-        None => (None, None),
+    let (bound_to, detail, unbound) = match binding {
+        Some(Binding::Bound { path, detail }) => (Some(path.as_str()), detail.as_str(), None),
+        Some(Binding::Unbound { reason }) => (None, "", Some(reason.as_str())),
+        None => (None, "", None),
     };
     let text = match args.format {
         VerifyFormat::Json => {
@@ -125,38 +125,18 @@ fn render(
                     delay,
                     margin,
                     proofs,
+                    blocks,
                 } => {
                     let _ = writeln!(
                         s,
                         "{path}: certificate VALID at tau = {delay} s (proven in exact arithmetic, no solver)"
                     );
-                    for (k, p) in proofs.iter().enumerate() {
-                        let bounds: Vec<String> = p
-                            .bounds
-                            .iter()
-                            .map(|b| {
-                                if b.negative {
-                                    format!("{} <= -{:.6e} I", b.name, b.lower)
-                                } else {
-                                    format!("{} >= {:.6e} I", b.name, b.lower)
-                                }
-                            })
-                            .collect();
-                        let which = if proofs.len() > 1 {
-                            format!("block {k}: ")
-                        } else {
-                            String::new()
-                        };
-                        let _ = writeln!(s, "  {which}{}", bounds.join(",  "));
-                    }
+                    block_lines(&mut s, proofs, blocks);
                     let _ = writeln!(s, "  proven margin: {margin:.6e}");
                     let _ = writeln!(s, "  stability is proven for {coverage}");
                     match (bound_to, unbound) {
                         (Some(t), _) => {
-                            let _ = writeln!(
-                                s,
-                                "  bound to {t}: sha256 matches, and E and F rebuilt from it equal the certificate's"
-                            );
+                            let _ = writeln!(s, "  bound to {t}: sha256 matches, and {detail}");
                         }
                         (None, Some(why)) => {
                             let _ = writeln!(
@@ -188,4 +168,48 @@ fn render(
     } else {
         EXIT_NO
     }))
+}
+
+/// Blocks listed one per line up to this many; beyond, the weakest ones.
+const LISTED_BLOCKS: usize = 12;
+
+/// One line per block (`block 5 (mode mu = 3 of component 3 {asv5, asv6}): P >= ...`): every
+/// block of a small certificate, the ones with the smallest margins of a large one.
+fn block_lines(s: &mut String, proofs: &[delaycert::verify::Proof], blocks: &[String]) {
+    let line = |s: &mut String, k: usize, p: &delaycert::verify::Proof| {
+        let bounds: Vec<String> = p
+            .bounds
+            .iter()
+            .map(|b| {
+                if b.negative {
+                    format!("{} <= -{:.6e} I", b.name, b.lower)
+                } else {
+                    format!("{} >= {:.6e} I", b.name, b.lower)
+                }
+            })
+            .collect();
+        let which = match (proofs.len() > 1, blocks.get(k)) {
+            (true, Some(what)) => format!("block {k} ({what}): "),
+            (true, None) => format!("block {k}: "),
+            (false, _) => String::new(),
+        };
+        let _ = writeln!(s, "  {which}{}", bounds.join(",  "));
+    };
+    if proofs.len() <= LISTED_BLOCKS {
+        for (k, p) in proofs.iter().enumerate() {
+            line(s, k, p);
+        }
+        return;
+    }
+    let mut order: Vec<usize> = (0..proofs.len()).collect();
+    order.sort_by(|&a, &b| proofs[a].margin.total_cmp(&proofs[b].margin));
+    let shown = 3;
+    let _ = writeln!(
+        s,
+        "  {} blocks, each proven; the {shown} with the smallest margins:",
+        proofs.len()
+    );
+    for &k in order.iter().take(shown) {
+        line(s, k, &proofs[k]);
+    }
 }
