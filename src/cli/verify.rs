@@ -139,9 +139,15 @@ fn render(
                             let _ = writeln!(s, "  bound to {t}: sha256 matches, and {detail}");
                         }
                         (None, Some(why)) => {
+                            let split = if proofs.len() > 1 {
+                                " (each block's conditions, mode blocks over their disks; not that the blocks make up \
+                                 the fleet)"
+                            } else {
+                                ""
+                            };
                             let _ = writeln!(
                                 s,
-                                "  NOT bound to a fleet: {why}; only the certificate's internal consistency is proven"
+                                "  NOT bound to a fleet: {why}; only the certificate's internal consistency is proven{split}"
                             );
                         }
                         _ => {}
