@@ -17,3 +17,4 @@ mod repro_spectral;
 mod simulate;
 mod sweep;
 mod verify;
+mod verify_decomposed;

@@ -473,7 +473,9 @@ fn report_of(cert: Option<Certificate>, certified_delay: f64) -> Report {
             simulation: false,
             allow_inconsistent_spacing: false,
             overrides: None,
+            decompose: delaycert::structure::DecomposeMode::None,
         },
+        decomposition: None,
         timing_ms: Timing::default(),
     }
 }
@@ -732,17 +734,27 @@ fn tamper(v: &mut serde_json::Value, in_matrix: bool) {
 }
 
 /// Issue "Trust under bad input": a report with any edited field other than the informational
-/// ones fails `verify`, with the field named. Every leaf of a classic 2x2 report is edited in
-/// turn, and a sample of the leaves of a Fig. 2 report (with its requirement).
+/// ones fails `verify`, with the field named. Every leaf of a classic 2x2 report (split into
+/// its two state blocks) is edited in turn, and a sample of the leaves of Fig. 2 reports
+/// undecomposed (with its requirement) and decomposed into modes, and of the directed 6-ring
+/// (complex mode disks). Each unedited report must verify VALID and bound first, so that a
+/// rejection is the edit's doing.
 #[test]
 fn every_edited_field_is_rejected_or_informational() {
-    use delaycert::pipeline::verify::INFORMATIONAL;
+    use delaycert::pipeline::verify::{Binding, INFORMATIONAL};
     use delaycert::pipeline::{self, CertifyRequest, VerifyOutcome, VerifyRequest, VerifyRun};
+    use delaycert::structure::DecomposeMode;
     let dir = common::tempdir("verify-tamper-every-field");
-    for (file, stride) in [("classic-2x2.json", 1), ("tao2025-fig2.json", 7)] {
+    for (file, stride, decompose) in [
+        ("classic-2x2.json", 1, DecomposeMode::Auto),
+        ("tao2025-fig2.json", 7, DecomposeMode::None),
+        ("tao2025-fig2.json", 7, DecomposeMode::Auto),
+        ("ring-directed-6.json", 11, DecomposeMode::Auto),
+    ] {
         let mut request = CertifyRequest::new(format!("topologies/{file}"));
         request.simulate = false;
         request.search.tolerance = 1e-3;
+        request.decompose = decompose;
         let run = pipeline::certify(
             &request,
             &delaycert::criteria::Registry::builtin(),
@@ -750,6 +762,29 @@ fn every_edited_field_is_rejected_or_informational() {
         )
         .unwrap();
         let report = serde_json::to_value(Report::from_run(&run)).unwrap();
+        let p = common::write(
+            &dir,
+            "unedited.json",
+            &serde_json::to_string(&report).unwrap(),
+        );
+        let unedited = pipeline::verify(
+            &VerifyRequest {
+                report: p.to_str().unwrap().into(),
+                ..VerifyRequest::default()
+            },
+            &delaycert::criteria::Registry::builtin(),
+        );
+        assert!(
+            matches!(
+                unedited,
+                Ok(VerifyRun::Checked {
+                    outcome: VerifyOutcome::Valid { .. },
+                    binding: Binding::Bound { .. },
+                    ..
+                })
+            ),
+            "{file} ({decompose}): the unedited report must verify: {unedited:?}"
+        );
         let mut all = Vec::new();
         leaves(&report, String::new(), String::new(), &mut all);
         let mut checked = 0;
@@ -790,11 +825,16 @@ fn every_edited_field_is_rejected_or_informational() {
                     binding: pipeline::verify::Binding::Unbound { .. },
                     ..
                 }) if path == "input.path" => {}
-                Ok(other) => panic!("{file}: editing {path} ({pointer}) still verifies: {other:?}"),
+                Ok(other) => panic!(
+                    "{file} ({decompose}): editing {path} ({pointer}) still verifies: {other:?}"
+                ),
             }
             checked += 1;
         }
-        assert!(checked > 40, "{file}: only {checked} fields edited");
+        assert!(
+            checked > 40,
+            "{file} ({decompose}): only {checked} fields edited"
+        );
     }
 }
 
