@@ -30,6 +30,8 @@ mod claims;
 mod read;
 mod split;
 
+use rayon::prelude::*;
+
 use super::PipelineError;
 use crate::criteria::{BuildContext, Registry};
 use crate::report::BlockKind;
@@ -239,23 +241,70 @@ pub fn verify_bytes(
     for (k, b) in cert.blocks.iter().enumerate() {
         let prefix = format!("certificate.blocks[{k}]");
         check_delay(&format!("{prefix}.delay"), b.delay).map_err(in_report)?;
-        let sys = system_from_rows(&prefix, &b.E, &b.F).map_err(in_report)?;
-        let unknowns = unknowns_from_rows(&format!("{prefix}.unknowns"), &b.unknowns, sys.dim())
-            .map_err(in_report)?;
-        let at = request.at.unwrap_or(b.delay);
-        let proved = blocks::prove_block(
-            criterion.as_ref(),
-            k,
-            b,
-            &sys,
-            &unknowns,
-            at,
-            gains,
-            &names,
-            named,
-        );
-        systems.push(sys);
-        match proved.map_err(|e| in_report(e.within(&format!("{prefix}.unknowns"))))? {
+        systems.push(system_from_rows(&prefix, &b.E, &b.F).map_err(in_report)?);
+    }
+    // Every block proven on its own, in parallel (a 1,000-ship fleet has about 1,000 mode
+    // blocks), and at the same time the binding to the input file (layer 2, whose enclosures of
+    // the components' eigenvalues are the other half of the work). The results are then read in
+    // the order a sequential check would report them: the first failing block by index, then the
+    // claims, then the binding.
+    let prove_all = || -> Vec<Result<Result<Proof, String>, PipelineError>> {
+        cert.blocks
+            .par_iter()
+            .zip(&systems)
+            .enumerate()
+            .map(|(k, (b, sys))| {
+                let prefix = format!("certificate.blocks[{k}]");
+                let unknowns =
+                    unknowns_from_rows(&format!("{prefix}.unknowns"), &b.unknowns, sys.dim())
+                        .map_err(in_report)?;
+                let at = request.at.unwrap_or(b.delay);
+                blocks::prove_block(
+                    criterion.as_ref(),
+                    k,
+                    b,
+                    sys,
+                    &unknowns,
+                    at,
+                    gains,
+                    &names,
+                    named,
+                )
+                .map_err(|e| in_report(e.within(&format!("{prefix}.unknowns"))))
+            })
+            .collect()
+    };
+    // 2. The binding to the input file: `Ok(binding)` or the binding's rejection.
+    let bind_input = || -> Result<Binding, String> {
+        match &input {
+            None => Ok(Binding::Unbound {
+                reason: format!(
+                    "the input {topology} named in the report is not at hand (pass --topology FILE)"
+                ),
+            }),
+            Some(Err(reason)) if reason.starts_with(bind::V1_UNBOUND) => Ok(Binding::Unbound {
+                reason: format!("{topology} has the recorded sha256, but {reason}"),
+            }),
+            Some(rebuilt) => {
+                let section = read.report.as_ref().and_then(|r| r.decomposition.as_ref());
+                let formulation = read
+                    .spec
+                    .as_ref()
+                    .map_or(crate::model::Formulation::Reduced, |s| s.formulation);
+                match rebuilt {
+                    Ok(input) => bind::bind(input, &cert, &systems, section, formulation, &names)
+                        .map(|detail| Binding::Bound {
+                            path: topology.clone(),
+                            detail,
+                        }),
+                    Err(reason) => Err(reason.clone()),
+                }
+            }
+        }
+    };
+    let (proved, bound) = rayon::join(prove_all, bind_input);
+    for result in proved {
+        match result? {
             Ok(p) => proofs.push(p),
             Err(reason) => {
                 outcome = Some(reject(reason));
@@ -303,38 +352,14 @@ pub fn verify_bytes(
         }
     }
 
-    // 2. The binding to the input file.
-    let binding = match input {
-        None => Binding::Unbound {
-            reason: format!(
-                "the input {topology} named in the report is not at hand (pass --topology FILE)"
-            ),
-        },
-        Some(Err(reason)) if reason.starts_with(bind::V1_UNBOUND) => Binding::Unbound {
-            reason: format!("{topology} has the recorded sha256, but {reason}"),
-        },
-        Some(rebuilt) => {
-            let tied = rebuilt.and_then(|input| {
-                let section = read.report.as_ref().and_then(|r| r.decomposition.as_ref());
-                let formulation = read
-                    .spec
-                    .as_ref()
-                    .map_or(crate::model::Formulation::Reduced, |s| s.formulation);
-                bind::bind(&input, &cert, &systems, section, formulation, &names)
-            });
-            match tied {
-                Ok(detail) => Binding::Bound {
-                    path: topology.clone(),
-                    detail,
-                },
-                Err(reason) => {
-                    if outcome.is_none() {
-                        outcome = Some(reject(reason));
-                    }
-                    Binding::Unbound {
-                        reason: format!("{topology} does not match the report"),
-                    }
-                }
+    let binding = match bound {
+        Ok(binding) => binding,
+        Err(reason) => {
+            if outcome.is_none() {
+                outcome = Some(reject(reason));
+            }
+            Binding::Unbound {
+                reason: format!("{topology} does not match the report"),
             }
         }
     };
