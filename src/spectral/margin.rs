@@ -165,12 +165,7 @@ fn validate(sys: &DelaySystem, settings: &MarginSettings) -> Result<(), Spectral
             "the system has no state (E and F are 0x0)".into(),
         ));
     }
-    if !(settings.max_delay.is_finite() && settings.max_delay > 0.0) {
-        return Err(SpectralError::InvalidArgument(format!(
-            "max delay {} must be a positive number of seconds",
-            settings.max_delay
-        )));
-    }
+    check_max_delay(settings)?;
     Ok(())
 }
 
@@ -309,12 +304,7 @@ pub fn exact_margin_of_split(
     st: &Structure,
     settings: &MarginSettings,
 ) -> Result<MarginAnalysis, SpectralError> {
-    if !(settings.max_delay.is_finite() && settings.max_delay > 0.0) {
-        return Err(SpectralError::InvalidArgument(format!(
-            "max delay {} must be a positive number of seconds",
-            settings.max_delay
-        )));
-    }
+    check_max_delay(settings)?;
     if st.states() == 0 {
         return Err(SpectralError::InvalidArgument(
             "the system has no state (E and F are 0x0)".into(),
@@ -355,6 +345,18 @@ pub fn fleet_delay_margin(
     Ok(a)
 }
 
+/// The settings' largest delay must be a positive number of seconds.
+fn check_max_delay(settings: &MarginSettings) -> Result<(), SpectralError> {
+    if settings.max_delay.is_finite() && settings.max_delay > 0.0 {
+        Ok(())
+    } else {
+        Err(SpectralError::InvalidArgument(format!(
+            "max delay {} must be a positive number of seconds",
+            settings.max_delay
+        )))
+    }
+}
+
 /// Exact delay margin of a fleet's closed loop in `formulation` (`Paper`, or else `Reduced`),
 /// without forming its dense `E` and `F`: the blocks are all that is needed.
 pub fn fleet_margin(
@@ -362,12 +364,7 @@ pub fn fleet_margin(
     formulation: Formulation,
     settings: &MarginSettings,
 ) -> Result<MarginAnalysis, SpectralError> {
-    if !(settings.max_delay.is_finite() && settings.max_delay > 0.0) {
-        return Err(SpectralError::InvalidArgument(format!(
-            "max delay {} must be a positive number of seconds",
-            settings.max_delay
-        )));
-    }
+    check_max_delay(settings)?;
     let formulation = match formulation {
         Formulation::Paper => Formulation::Paper,
         _ => Formulation::Reduced,

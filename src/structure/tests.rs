@@ -11,7 +11,7 @@ use proptest::prelude::*;
 use super::*;
 use crate::model::closed_loop::closed_loop;
 
-fn det_at(sys: &DelaySystem, s: C64, z: C64) -> C64 {
+pub(super) fn det_at(sys: &DelaySystem, s: C64, z: C64) -> C64 {
     let n = sys.dim();
     let m = Mat::from_fn(n, n, |i, j| {
         let d = if i == j { s } else { C64::new(0.0, 0.0) };
@@ -22,6 +22,18 @@ fn det_at(sys: &DelaySystem, s: C64, z: C64) -> C64 {
 
 /// Largest relative mismatch `|det_full - prod_k det_k^{m_k}| / |det_full|` over test points.
 fn factorisation_residual(full: &DelaySystem, st: &Structure) -> f64 {
+    product_residual(
+        full,
+        &st.blocks
+            .iter()
+            .map(|b| (&b.system, b.multiplicity))
+            .collect::<Vec<_>>(),
+    )
+}
+
+/// [`factorisation_residual`] for any list of blocks `(system, multiplicity)` (the exact split's,
+/// or a certificate's split in `decompose`).
+pub(super) fn product_residual(full: &DelaySystem, blocks: &[(&DelaySystem, usize)]) -> f64 {
     let mut worst: f64 = 0.0;
     for s in [
         C64::new(0.31, 0.77),
@@ -31,8 +43,8 @@ fn factorisation_residual(full: &DelaySystem, st: &Structure) -> f64 {
         for theta in [0.0, 1.3, 2.9] {
             let z = C64::from_polar(1.0, -theta);
             let lhs = det_at(full, s, z);
-            let rhs = st.blocks.iter().fold(C64::new(1.0, 0.0), |acc, b| {
-                acc * det_at(&b.system, s, z).powu(b.multiplicity as u32)
+            let rhs = blocks.iter().fold(C64::new(1.0, 0.0), |acc, (sys, m)| {
+                acc * det_at(sys, s, z).powu(*m as u32)
             });
             worst = worst.max((lhs - rhs).norm() / lhs.norm());
         }
@@ -52,7 +64,13 @@ fn check(fleet: &Fleet, formulation: Formulation) -> Result<(), TestCaseError> {
 
 /// A fleet from raw weights: `a_ij = w` where the weight exceeds `density`, plus the backbone
 /// ship i hears ship i - 1 (a spanning tree), optionally symmetrised.
-fn fleet(n: usize, w: &[f64], density: f64, undirected: bool, pinning: Vec<f64>) -> Fleet {
+pub(super) fn fleet(
+    n: usize,
+    w: &[f64],
+    density: f64,
+    undirected: bool,
+    pinning: Vec<f64>,
+) -> Fleet {
     let mut a = Mat::from_fn(n, n, |i, j| {
         let x = w[(i * 11 + j) % w.len()];
         if i == j {

@@ -315,12 +315,7 @@ fn best_climbs_to_0_9995_on_the_classic_example_and_verify_proves_it() {
 /// decomposed fleet ("E: has an entry that is not a binary64 number").
 #[test]
 fn best_reaches_0_999_of_exact_on_every_shipped_topology_decomposed() {
-    let mut files: Vec<_> = std::fs::read_dir(crate::common::root().join("topologies"))
-        .unwrap()
-        .map(|e| e.unwrap().path())
-        .filter(|p| !p.to_string_lossy().contains("printed"))
-        .collect();
-    files.sort();
+    let files = crate::common::shipped_topologies();
     let mut cases: Vec<(String, Vec<String>, f64)> = files
         .iter()
         .map(|f| (f.display().to_string(), Vec::new(), 0.999))

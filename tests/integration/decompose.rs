@@ -112,12 +112,7 @@ fn decomposed_certificates_never_exceed_the_exact_margin_on_500_random_fleets() 
 #[test]
 fn decomposition_reaches_the_full_lmi_on_every_shipped_topology() {
     let registry = Registry::builtin();
-    let mut files: Vec<_> = std::fs::read_dir(crate::common::root().join("topologies"))
-        .unwrap()
-        .map(|e| e.unwrap().path())
-        .filter(|p| !p.to_string_lossy().contains("printed"))
-        .collect();
-    files.sort();
+    let files = crate::common::shipped_topologies();
     assert!(files.len() >= 8);
     for f in files {
         let tol = 1e-4;

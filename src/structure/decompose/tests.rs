@@ -11,33 +11,17 @@ use proptest::prelude::*;
 use super::*;
 use crate::model::closed_loop::closed_loop;
 
-fn det_at(sys: &DelaySystem, s: C64, z: C64) -> C64 {
-    let n = sys.dim();
-    let m = Mat::from_fn(n, n, |i, j| {
-        let d = if i == j { s } else { C64::new(0.0, 0.0) };
-        d - sys.e[(i, j)] - z * sys.f[(i, j)]
-    });
-    m.determinant()
-}
+use crate::structure::tests::{fleet, product_residual};
 
 /// Largest relative mismatch `|det_full - prod_k det_k^{m_k}| / |det_full|`.
 fn residual(full: &DelaySystem, d: &Decomposition) -> f64 {
-    let mut worst: f64 = 0.0;
-    for s in [
-        C64::new(0.31, 0.77),
-        C64::new(-0.23, 1.9),
-        C64::new(1.1, -0.4),
-    ] {
-        for theta in [0.0, 1.3, 2.9] {
-            let z = C64::from_polar(1.0, -theta);
-            let lhs = det_at(full, s, z);
-            let rhs = d.blocks.iter().fold(C64::new(1.0, 0.0), |acc, b| {
-                acc * det_at(&b.system, s, z).powu(b.multiplicity as u32)
-            });
-            worst = worst.max((lhs - rhs).norm() / lhs.norm());
-        }
-    }
-    worst
+    product_residual(
+        full,
+        &d.blocks
+            .iter()
+            .map(|b| (&b.system, b.multiplicity))
+            .collect::<Vec<_>>(),
+    )
 }
 
 fn check(fleet: &Fleet, mode: DecomposeMode) -> Result<Decomposition, TestCaseError> {
@@ -85,27 +69,6 @@ fn check(fleet: &Fleet, mode: DecomposeMode) -> Result<Decomposition, TestCaseEr
         }
     }
     Ok(d)
-}
-
-/// A fleet from raw weights: `a_ij = w` where the weight exceeds `density`, plus the backbone
-/// ship i hears ship i - 1, optionally symmetrised.
-fn fleet(n: usize, w: &[f64], density: f64, undirected: bool, pinning: Vec<f64>) -> Fleet {
-    let mut a = Mat::from_fn(n, n, |i, j| {
-        let x = w[(i * 11 + j) % w.len()];
-        if i == j {
-            0.0
-        } else if i == j + 1 {
-            0.5 + x
-        } else if x > density {
-            x
-        } else {
-            0.0
-        }
-    });
-    if undirected {
-        a = Mat::from_fn(n, n, |i, j| a[(i, j)].max(a[(j, i)]));
-    }
-    Fleet::from_adjacency(a, 0.73, 1.02, pinning).unwrap()
 }
 
 proptest! {

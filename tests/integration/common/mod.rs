@@ -64,3 +64,15 @@ pub fn write(dir: &Path, name: &str, contents: &str) -> PathBuf {
     std::fs::write(&p, contents).expect("write temp file");
     p
 }
+
+/// The shipped topology files that `certify` accepts (the two files that reproduce the paper's
+/// misprints are rejected on purpose), sorted.
+pub fn shipped_topologies() -> Vec<PathBuf> {
+    let mut files: Vec<PathBuf> = std::fs::read_dir(root().join("topologies"))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| !p.to_string_lossy().contains("printed"))
+        .collect();
+    files.sort();
+    files
+}
