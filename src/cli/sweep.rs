@@ -110,6 +110,10 @@ pub struct SweepArgs {
     /// Delays the certificates must cover: constant, rate:MU or any (as certify).
     #[arg(long, value_name = "CLASS", default_value = "constant")]
     pub delay_class: String,
+    /// How far every cell's system is split before solving: auto, components or none (as
+    /// certify).
+    #[arg(long, value_name = "HOW", default_value = "auto")]
+    pub decompose: delaycert::structure::DecomposeMode,
     /// Required delay in seconds (overrides `delay.required` in the file).
     #[arg(long, value_name = "S", allow_negative_numbers = true)]
     pub require_delay: Option<f64>,
@@ -252,6 +256,7 @@ fn request(args: &SweepArgs) -> Result<SweepRequest, CliError> {
     base.load = args.load.request(&super::args::GainArgs::default())?;
     base.criterion = args.criterion.clone();
     base.delay_class = delay_class;
+    base.decompose = args.decompose;
     base.require_delay = args.require_delay;
     base.simulate = false;
     base.sdp = SdpOptions {

@@ -397,6 +397,7 @@ impl SweepRequest {
             .get("threshold")
             .and_then(|v| v.as_f64());
         request.refine_best = s.refine_best;
+        request.base.decompose = s.decompose;
         request.confirm_margin = s.margin_confirmed;
         request
     }
@@ -797,6 +798,7 @@ pub fn sweep(
         allow_inconsistent_spacing: request.base.load.allow_inconsistent_spacing,
         margin_confirmed: eval.margin_settings.confirm,
         refine_best: request.refine_best,
+        decompose: request.base.decompose,
     };
     let mut report = SweepReport {
         schema: SWEEP_SCHEMA.into(),

@@ -101,6 +101,13 @@ pub struct SweepSettings {
     pub margin_confirmed: bool,
     /// `--best`: the best cell is refined by a local search.
     pub refine_best: bool,
+    /// `--decompose` of every cell (a map written before the decomposition reads as `none`).
+    #[serde(default = "undecomposed")]
+    pub decompose: crate::structure::DecomposeMode,
+}
+
+fn undecomposed() -> crate::structure::DecomposeMode {
+    crate::structure::DecomposeMode::None
 }
 
 /// One cell of the grid: its gains and what is known of them.

@@ -502,3 +502,50 @@ fn margin_draws_the_stability_chart() {
     ]);
     assert_usage(&r, "--chart-points 1");
 }
+
+/// `--decompose` reaches every cell: undecomposed cells have no binding block and certify what
+/// the decomposed ones do (to the search tolerance: the 3-ship ring's modes are exact), and the
+/// setting is recorded, so parts computed with different splits cannot be merged.
+#[test]
+fn decompose_is_a_setting_of_every_cell() {
+    let dir = tempdir("sweep-decompose");
+    let file = tri(&dir);
+    let maps: Vec<SweepReport> = ["auto", "none"]
+        .iter()
+        .map(|how| {
+            let out = dir.join(format!("{how}.json"));
+            let r = sweep(&[
+                s(&file),
+                "--eta1",
+                "0.6:1:2",
+                "--eta2",
+                "1.2",
+                "--decompose",
+                how,
+                "--output",
+                s(&out),
+                "--progress",
+                "never",
+            ]);
+            assert_eq!(r.code, 0, "{how}: {}", r.stderr);
+            read_report(&out)
+        })
+        .collect();
+    assert_eq!(maps[0].settings.decompose.as_str(), "auto");
+    assert_eq!(maps[1].settings.decompose.as_str(), "none");
+    for (a, n) in maps[0].cells.iter().zip(&maps[1].cells) {
+        assert!(a.binding.is_some() && n.binding.is_none());
+        let (x, y) = (a.certified_delay.unwrap(), n.certified_delay.unwrap());
+        assert!((x - y).abs() <= 3e-4 * x.max(1.0), "auto {x} vs none {y}");
+    }
+    let bad = sweep(&[
+        s(&file),
+        "--eta1",
+        "1",
+        "--eta2",
+        "1",
+        "--decompose",
+        "most",
+    ]);
+    assert_usage(&bad, "--decompose");
+}
