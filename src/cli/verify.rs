@@ -26,6 +26,10 @@ pub enum VerifyFormat {
 
 /// Arguments of `delaycert verify`.
 #[derive(clap::Args, Debug)]
+#[command(
+    after_help = "Exit codes: 0 valid, 1 rejected (or the report holds no certificate), 2 bad \
+input or usage (a malformed or unreadable report, a --topology file that does not exist)."
+)]
 pub struct VerifyArgs {
     /// Report written by `delaycert certify --report` (schema delaycert.report/2, or /1).
     #[arg(value_name = "REPORT")]

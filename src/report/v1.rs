@@ -72,11 +72,16 @@ pub fn build_spec(
     String,
 > {
     use crate::model::Formulation;
-    let formulation = match r.settings.get("formulation").and_then(|f| f.as_str()) {
-        Some("reduced") => Formulation::Reduced,
-        Some("paper") => Formulation::Paper,
-        Some("general") => Formulation::General,
-        other => return Err(format!("settings.formulation is {other:?}")),
+    let formulation = match r.settings.get("formulation") {
+        Some(serde_json::Value::String(s)) if s == "reduced" => Formulation::Reduced,
+        Some(serde_json::Value::String(s)) if s == "paper" => Formulation::Paper,
+        Some(serde_json::Value::String(s)) if s == "general" => Formulation::General,
+        other => {
+            return Err(format!(
+                "settings.formulation is {}, expected \"reduced\", \"paper\" or \"general\"",
+                other.map_or("missing".to_string(), |v| v.to_string())
+            ))
+        }
     };
     let o = r.settings.get("overrides");
     let num = |k: &str| o.and_then(|o| o.get(k)).and_then(|v| v.as_f64());
@@ -87,10 +92,16 @@ pub fn build_spec(
                 .map(|t| t.trim().parse::<f64>())
                 .collect::<Result<Vec<f64>, _>>()
                 .map_err(|_| {
-                    format!("settings.overrides.pinning {s:?} is not a list of numbers")
+                    format!(
+                        "settings.overrides.pinning \"{s}\" is not a list of numbers (\"B\" or \"B1,...,Bn\")"
+                    )
                 })?,
         ),
-        Some(other) => return Err(format!("settings.overrides.pinning is {other}")),
+        Some(other) => {
+            return Err(format!(
+                "settings.overrides.pinning is {other}, expected a string (\"B\" or \"B1,...,Bn\")"
+            ))
+        }
     };
     let size = |k: &str| {
         r.system

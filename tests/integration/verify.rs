@@ -850,7 +850,7 @@ fn repro_verify_accepts_certificate_of_other_system() {
     assert_eq!(r.code, 1, "{}{}", r.stdout, r.stderr);
     assert!(
         r.stdout
-            .contains("certificate.blocks[0].E is 2 x 2, but the system rebuilt from topologies/tao2025-fig2.json is 11 x 11"),
+            .contains("certificate.E is 2 x 2, but the system rebuilt from topologies/tao2025-fig2.json is 11 x 11"),
         "{}",
         r.stdout
     );
@@ -870,5 +870,51 @@ fn repro_verify_ignores_non_numeric_certified_delay() {
             .contains("field `certified_delay` is \"99\", expected a number"),
         "{}",
         r.stderr
+    );
+}
+
+#[test]
+fn verify_topology_flag_naming_a_missing_file_says_so() {
+    // Regression: `verify R --topology nothere.json` printed "--topology nothere.json: entity
+    // not found", which neither says that the file does not exist nor what to give instead.
+    let dir = common::tempdir("verify-topology-missing");
+    let cert = certificate(&classic(), 0.9);
+    let path = common::write(&dir, "report.json", &report_json(Some(cert), 0.9));
+    let r = common::run([
+        "verify",
+        path.to_str().unwrap(),
+        "--topology",
+        "nothere.json",
+    ]);
+    assert_eq!(r.code, 2, "{}", r.stderr);
+    assert!(
+        r.stderr.contains("--topology nothere.json")
+            && r.stderr.contains("does not exist")
+            && !r.stderr.contains("entity not found"),
+        "{}",
+        r.stderr
+    );
+    // A directory is not a topology file either.
+    let r = common::run([
+        "verify",
+        path.to_str().unwrap(),
+        "--topology",
+        dir.to_str().unwrap(),
+    ]);
+    assert_eq!(r.code, 2, "{}", r.stderr);
+    assert!(r.stderr.contains("is a directory"), "{}", r.stderr);
+}
+
+#[test]
+fn verify_help_states_the_exit_codes() {
+    // Regression: `verify --help` did not say what its exit codes mean.
+    let r = common::run(["verify", "--help"]);
+    assert_eq!(r.code, 0);
+    assert!(
+        r.stdout.contains("Exit codes: 0 valid")
+            && r.stdout.contains("1 rejected")
+            && r.stdout.contains("2 "),
+        "{}",
+        r.stdout
     );
 }

@@ -631,25 +631,26 @@ fn without_the_input_each_block_is_proven_over_its_disk_and_the_run_says_unbound
 
 // ---- reports older than the decomposition ----
 
-#[test]
-fn reports_written_before_the_decomposition_still_verify() {
-    // Schema /2 without `decomposition` and `settings.decompose`: one full block.
-    let mut old = certify("topologies/tao2025-fig2.json", DecomposeMode::None, None);
-    old.as_object_mut().unwrap().remove("decomposition");
-    old["settings"].as_object_mut().unwrap().remove("decompose");
-    assert_valid_bound(&old, "v2-before-decomposition");
-    // Schema /1: the certificate's fields P, Q, R, E, F at the top level of `certificate`.
-    let b = &old["certificate"]["blocks"][0];
-    let v1 = json!({
+/// An undecomposed /2 report (one `full` block) in the layout of schema `delaycert.report/1`
+/// (`src/report/v1.rs`): the certificate's P, Q, R, E, F at the top level of `certificate`,
+/// settings without `allow_inconsistent_spacing` (a /1 report did not record it).
+fn to_v1(r: &Value) -> Value {
+    let b = &r["certificate"]["blocks"][0];
+    assert_eq!(
+        b["part"]["kind"],
+        json!("full"),
+        "only a full block can be /1"
+    );
+    json!({
         "schema": "delaycert.report/1",
-        "tool": old["tool"],
-        "input": old["input"],
+        "tool": r["tool"],
+        "input": r["input"],
         "system": {
-            "ships": old["system"]["ships"],
-            "state_dim": old["system"]["state_dim"],
-            "formulation": "reduced"
+            "ships": r["system"]["ships"],
+            "state_dim": r["system"]["state_dim"],
+            "formulation": r["system"]["formulation"]
         },
-        "certified_delay": old["certified_delay"],
+        "certified_delay": r["certified_delay"],
         "certificate": {
             "delay": b["delay"],
             "P": b["unknowns"]["P"],
@@ -660,10 +661,165 @@ fn reports_written_before_the_decomposition_still_verify() {
             "margin": b["margin"],
             "proven_margin": b["proven_margin"]
         },
-        "verdict": "certified",
-        "settings": {"formulation": "reduced", "overrides": null}
-    });
-    assert_valid_bound(&v1, "v1");
+        "verdict": r["verdict"],
+        "settings": {
+            "search": r["settings"]["search"],
+            "eq66": {},
+            "retries": 1,
+            "formulation": r["settings"]["formulation"],
+            "simulation": false,
+            "overrides": null
+        }
+    })
+}
+
+#[test]
+fn v1_report_of_a_fleet_with_inconsistent_spacing_is_bound_after_retrying_with_the_flag() {
+    // Regression: a /1 report does not record --allow-inconsistent-spacing, so rebuilding the
+    // Case I fleet (printed, inconsistent K^x) failed and the valid report was REJECTED.
+    // Spacings do not enter E and F, so verify retries the load with the flag and says so.
+    let path = "topologies/tao2025-case1-square-printed.json";
+    let mut request = CertifyRequest::new(path);
+    request.simulate = false;
+    request.search.tolerance = 1e-3;
+    request.decompose = DecomposeMode::None;
+    request.load.allow_inconsistent_spacing = true;
+    let run = pipeline::certify(&request, &Registry::builtin(), &pipeline::no_progress)
+        .unwrap_or_else(|e| panic!("certify {path}: {e}"));
+    let v2 = serde_json::to_value(Report::from_run(&run)).unwrap();
+    assert!(
+        v2["certified_delay"].as_f64().unwrap() > 1.0,
+        "{}",
+        v2["certified_delay"]
+    );
+    // The /2 report records the flag and binds as it is.
+    assert_valid_bound(&v2, "case1-v2");
+    let v1 = to_v1(&v2);
+    assert_valid_bound(&v1, "case1-v1");
+    match verify_value(&v1, "case1-v1-detail") {
+        VerifyRun::Checked {
+            binding: Binding::Bound { detail, .. },
+            ..
+        } => assert!(
+            detail.contains("--allow-inconsistent-spacing") && detail.contains("spacing"),
+            "{detail}"
+        ),
+        other => panic!("expected bound, got {other:?}"),
+    }
+    // A consistent fleet's /1 report is bound without the retry, and says nothing of it.
+    let fig2 = to_v1(&certify(
+        "topologies/tao2025-fig2.json",
+        DecomposeMode::None,
+        None,
+    ));
+    match verify_value(&fig2, "fig2-v1-detail") {
+        VerifyRun::Checked {
+            binding: Binding::Bound { detail, .. },
+            ..
+        } => assert!(!detail.contains("spacing"), "{detail}"),
+        other => panic!("expected bound, got {other:?}"),
+    }
+}
+
+#[test]
+fn v1_report_messages_name_the_v1_fields() {
+    // Regression: messages about a /1 report named /2 paths (`certificate.blocks[0].E` for the
+    // file's `certificate.E`), and an unknown formulation read `settings.formulation is
+    // Some("...")` (Rust debug formatting).
+    let v1 = to_v1(&certify(
+        "topologies/tao2025-fig2.json",
+        DecomposeMode::None,
+        None,
+    ));
+    // An E entry moved by one ulp: the certificate is still proven, the binding names
+    // certificate.E.
+    let mut edited = v1.clone();
+    let (i, j, e) = (0..11)
+        .flat_map(|i| (0..11).map(move |j| (i, j)))
+        .map(|(i, j)| (i, j, v1["certificate"]["E"][i][j].as_f64().unwrap()))
+        .find(|(_, _, e)| *e != 0.0)
+        .unwrap();
+    edited["certificate"]["E"][i][j] = json!(f64::from_bits(e.to_bits() + 1));
+    let at = format!("certificate.E[{i}][{j}]");
+    let reason = match verify_value(&edited, "v1-edited-e") {
+        VerifyRun::Checked {
+            outcome: VerifyOutcome::Rejected { reason, .. },
+            ..
+        } => reason,
+        other => panic!("expected a rejection, got {other:?}"),
+    };
+    assert!(
+        reason.contains(&at) && !reason.contains("blocks["),
+        "{reason}"
+    );
+    // A malformed unknown: named as the /1 field.
+    let mut ragged = v1.clone();
+    ragged["certificate"]["P"][1] = json!([1.0]);
+    let dir = common::tempdir("verify-decomposed-v1-ragged");
+    let p = common::write(&dir, "r.json", &serde_json::to_string(&ragged).unwrap());
+    let err = pipeline::verify(
+        &VerifyRequest {
+            report: p.to_str().unwrap().into(),
+            ..VerifyRequest::default()
+        },
+        &Registry::builtin(),
+    )
+    .expect_err("a ragged P is malformed")
+    .to_string();
+    assert!(
+        err.contains("certificate.P") && !err.contains("blocks[") && !err.contains("unknowns"),
+        "{err}"
+    );
+    // An overstated proven margin: named as the /1 field.
+    let mut overstated = v1.clone();
+    overstated["certificate"]["proven_margin"] = json!(1.0);
+    let reason = assert_rejected(
+        &overstated,
+        "v1-proven-margin",
+        &["certificate.proven_margin"],
+    );
+    assert!(!reason.contains("blocks["), "{reason}");
+    // A formulation the tool does not know: the report stays unbound, said without `Some(`.
+    for (value, shown) in [
+        (json!("weird"), "settings.formulation is \"weird\""),
+        (Value::Null, "settings.formulation is null"),
+    ] {
+        let mut odd = v1.clone();
+        odd["settings"]["formulation"] = value;
+        match verify_value(&odd, "v1-formulation") {
+            VerifyRun::Checked {
+                binding: Binding::Unbound { reason },
+                ..
+            } => assert!(
+                reason.contains(shown) && !reason.contains("Some("),
+                "{reason}"
+            ),
+            other => panic!("expected unbound, got {other:?}"),
+        }
+    }
+    let mut odd = v1.clone();
+    odd["settings"]["overrides"] = json!({"pinning": "0.8,x"});
+    match verify_value(&odd, "v1-pinning") {
+        VerifyRun::Checked {
+            binding: Binding::Unbound { reason },
+            ..
+        } => assert!(
+            reason.contains("settings.overrides.pinning \"0.8,x\"") && !reason.contains("Some("),
+            "{reason}"
+        ),
+        other => panic!("expected unbound, got {other:?}"),
+    }
+}
+
+#[test]
+fn reports_written_before_the_decomposition_still_verify() {
+    // Schema /2 without `decomposition` and `settings.decompose`: one full block.
+    let mut old = certify("topologies/tao2025-fig2.json", DecomposeMode::None, None);
+    old.as_object_mut().unwrap().remove("decomposition");
+    old["settings"].as_object_mut().unwrap().remove("decompose");
+    assert_valid_bound(&old, "v2-before-decomposition");
+    // Schema /1: the certificate's fields P, Q, R, E, F at the top level of `certificate`.
+    assert_valid_bound(&to_v1(&old), "v1");
     // An old report reads as `--decompose none`: it cannot carry a decomposed block.
     let mut mixed = old.clone();
     let mut extra = fig2()["certificate"]["blocks"][0].clone();

@@ -27,6 +27,11 @@ pub(super) struct Input {
     /// The fleet's strongly connected components in topological order (the indices of
     /// `decomposition.components`); None for a general system.
     pub components: Option<Vec<Component>>,
+    /// Where the certificate's only block is in the file (`certificate.blocks[0]`, or
+    /// `certificate` in a version 1 report), for the messages of a full block.
+    pub full_block: String,
+    /// How the rebuild departed from the report's settings, in words (appended to the binding).
+    pub note: Option<String>,
 }
 
 impl Input {
@@ -79,8 +84,20 @@ pub(super) fn rebuild(topology: &str, read: &Read) -> Result<Input, String> {
         formulation: spec.formulation,
         overrides: spec.overrides.clone(),
     };
-    let loaded =
-        load(&request).map_err(|e| format!("rebuilding the system from the input failed: {e}"))?;
+    let (loaded, note) = match load(&request) {
+        Ok(loaded) => (loaded, None),
+        Err(e) => match retry_with_inconsistent_spacing(read, &request) {
+            Some(loaded) => (
+                loaded,
+                Some(format!(
+                    "rebuilt with --allow-inconsistent-spacing: {topology} has inconsistent formation \
+                     spacings, a delaycert.report/1 report does not record that flag, and spacings do not \
+                     enter E and F"
+                )),
+            ),
+            None => return Err(format!("rebuilding the system from the input failed: {e}")),
+        },
+    };
     let sys = &loaded.system;
     if spec.state_dim != sys.dim() {
         return Err(format!(
@@ -142,7 +159,24 @@ pub(super) fn rebuild(topology: &str, read: &Read) -> Result<Input, String> {
         path: topology.to_string(),
         loaded,
         components,
+        full_block: read.block_field(0),
+        note,
     })
+}
+
+/// A version 1 report did not record `--allow-inconsistent-spacing`. When its input fails to
+/// load without the flag but loads with it, the only failure was the spacing check (the flag
+/// relaxes nothing else), and spacings do not enter E and F (the certificate is about the
+/// closed loop's error dynamics, docs/math.md section 1): the system is rebuilt with the flag.
+fn retry_with_inconsistent_spacing(read: &Read, request: &LoadRequest) -> Option<Loaded> {
+    if !read.v1 || request.allow_inconsistent_spacing {
+        return None;
+    }
+    load(&LoadRequest {
+        allow_inconsistent_spacing: true,
+        ..request.clone()
+    })
+    .ok()
 }
 
 /// Ties every block of `cert` (stored systems `systems`) to the rebuilt input, then the
@@ -165,13 +199,14 @@ pub(super) fn bind(
                 cert.blocks.len()
             ));
         }
+        let at = &input.full_block;
         let Some(stored) = systems.first() else {
-            return Err("certificate.blocks[0] could not be read".into());
+            return Err(format!("{at} could not be read"));
         };
         let rebuilt = &input.loaded.system;
         let whole = format!("the system rebuilt from {topology}");
         for (name, a, b) in [("E", &stored.e, &rebuilt.e), ("F", &stored.f, &rebuilt.f)] {
-            equal(&format!("certificate.blocks[0].{name}"), a, b, &whole)?;
+            equal(&format!("{at}.{name}"), a, b, &whole)?;
         }
         "E and F rebuilt from it equal the certificate's".to_string()
     } else {
@@ -192,7 +227,10 @@ pub(super) fn bind(
     if let Some(d) = section {
         components_listed(input, d)?;
     }
-    Ok(detail)
+    Ok(match &input.note {
+        Some(note) => format!("{detail} ({note})"),
+        None => detail,
+    })
 }
 
 /// `decomposition.components` against the rebuilt components: ships (by name), root, upstream

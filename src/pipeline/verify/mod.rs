@@ -211,11 +211,18 @@ pub fn verify_bytes(
     let input = if std::path::Path::new(&topology).is_file() {
         Some(bind::rebuild(&topology, &read))
     } else if request.topology.is_some() {
-        return Err(PipelineError::Io {
-            what: "--topology".into(),
-            path: topology,
-            source: std::io::Error::from(std::io::ErrorKind::NotFound),
-        });
+        let what = if std::path::Path::new(&topology).is_dir() {
+            "is a directory"
+        } else {
+            "does not exist"
+        };
+        return Err(PipelineError::request(
+            format!("--topology {topology}"),
+            format!(
+                "{what}; give the topology file the report was computed from (its input.path is {})",
+                read.input.path
+            ),
+        ));
     } else {
         None
     };
@@ -237,11 +244,12 @@ pub fn verify_bytes(
     let named = !(cert.blocks.len() == 1 && cert.blocks[0].part == BlockKind::Full);
     let mut outcome = None;
     for (k, b) in cert.blocks.iter().enumerate() {
-        let prefix = format!("certificate.blocks[{k}]");
+        let prefix = read.block_field(k);
+        let unknowns_at = read.unknowns_field(k);
         check_delay(&format!("{prefix}.delay"), b.delay).map_err(in_report)?;
         let sys = system_from_rows(&prefix, &b.E, &b.F).map_err(in_report)?;
-        let unknowns = unknowns_from_rows(&format!("{prefix}.unknowns"), &b.unknowns, sys.dim())
-            .map_err(in_report)?;
+        let unknowns =
+            unknowns_from_rows(&unknowns_at, &b.unknowns, sys.dim()).map_err(in_report)?;
         let at = request.at.unwrap_or(b.delay);
         let proved = blocks::prove_block(
             criterion.as_ref(),
@@ -255,7 +263,7 @@ pub fn verify_bytes(
             named,
         );
         systems.push(sys);
-        match proved.map_err(|e| in_report(e.within(&format!("{prefix}.unknowns"))))? {
+        match proved.map_err(|e| in_report(e.within(&unknowns_at)))? {
             Ok(p) => proofs.push(p),
             Err(reason) => {
                 outcome = Some(reject(reason));
@@ -294,7 +302,8 @@ pub fn verify_bytes(
                         String::new()
                     };
                     outcome = Some(reject(format!(
-                        "certificate.blocks[{k}].proven_margin = {stored:e} exceeds the margin proven here, {:e}{which}",
+                        "{}.proven_margin = {stored:e} exceeds the margin proven here, {:e}{which}",
+                        read.block_field(k),
                         p.margin
                     )));
                     break;

@@ -29,6 +29,31 @@ pub(super) struct Read {
     pub input: crate::report::InputInfo,
     pub certified_delay: f64,
     pub verdict: String,
+    /// Read from a `delaycert.report/1` file: its one certificate's fields sit at the top level
+    /// of `certificate` (`certificate.E`, `certificate.P`), and messages name them so.
+    pub v1: bool,
+}
+
+impl Read {
+    /// Where block `k`'s fields are in the file: `certificate.blocks[k]`, or `certificate` in a
+    /// version 1 report.
+    pub fn block_field(&self, k: usize) -> String {
+        if self.v1 {
+            "certificate".into()
+        } else {
+            format!("certificate.blocks[{k}]")
+        }
+    }
+
+    /// Where block `k`'s unknowns are in the file: `certificate.blocks[k].unknowns`, or
+    /// `certificate` in a version 1 report.
+    pub fn unknowns_field(&self, k: usize) -> String {
+        if self.v1 {
+            "certificate".into()
+        } else {
+            format!("certificate.blocks[{k}].unknowns")
+        }
+    }
 }
 
 pub(super) fn parse_error(path: &str, message: String) -> PipelineError {
@@ -85,6 +110,7 @@ pub(super) fn read(path: &str, text: &str) -> Result<Read, PipelineError> {
                 certified_delay: r.certified_delay,
                 verdict: r.verdict.as_str().to_string(),
                 report: Some(r),
+                v1: false,
             })
         }
         Some(REPORT_SCHEMA_V1) => {
@@ -141,6 +167,7 @@ pub(super) fn read(path: &str, text: &str) -> Result<Read, PipelineError> {
                 input: r.input,
                 certified_delay,
                 verdict: r.verdict.as_str().unwrap_or("missing").to_string(),
+                v1: true,
             })
         }
         _ => {
