@@ -10,12 +10,22 @@
 use std::process::ExitCode;
 
 use super::error::{EXIT_INCONCLUSIVE, EXIT_NO, EXIT_OK};
-use super::{CliError, Format};
+use super::CliError;
 use delaycert::model::topology::{load_with, LoadOptions};
 use delaycert::model::Plant;
 use delaycert::simulate::format::short;
 use delaycert::simulate::{self, SimOutcome, SimSettings, Spacing, SystemRunOptions};
 use delaycert::simulate::{DelayProfileSpec, ModelKind, Verdict, PROFILE_SYNTAX};
+
+/// What `simulate` prints on stdout.
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum SimulateFormat {
+    /// For a person.
+    #[default]
+    Text,
+    /// Only JSON on stdout; diagnostics on stderr.
+    Json,
+}
 
 /// Fleet model on the command line.
 #[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
@@ -39,7 +49,9 @@ switching:LO:HI:DWELL[:SEED] (one delay for all links, redrawn uniformly in [LO,
 s, from its own SEED, default --seed). Random profiles use --seed.\n\
 Step: at most --step (default 0.05 s), the fastest time scale of the closed loop and the shortest \
 delay. Horizon: --duration, else the file's, else 200 s, extended until the verdict is decided \
-(at most a few seconds of work). Runs beyond the work cap are refused with the count and the cap.\n\
+(within the work cap). Runs beyond the work cap (6e7 units of steps x (states + links), stated in \
+integration steps) or beyond 5e5 recorded ship-samples (--csv, --svg) are refused \
+with the count, the cap and what fits.\n\
 Verdicts: converged (error below --threshold at the end, and decaying), settled (the relative \
 motion stopped with a permanent error: inconsistent spacings), decaying (stable, still above the \
 threshold at the end), diverging (the error grows exponentially), inconclusive (the integration \
@@ -80,8 +92,8 @@ pub struct SimulateArgs {
     #[arg(long, value_name = "PATH")]
     pub svg: Option<String>,
     /// Output format.
-    #[arg(long, value_enum, default_value_t = Format::Text)]
-    pub format: Format,
+    #[arg(long, value_enum, default_value_t = SimulateFormat::Text)]
+    pub format: SimulateFormat,
     /// Accept an inconsistent `formation.spacing`; the controller then acts on the printed
     /// spacings, and the fleet settles with a permanent formation error.
     #[arg(long)]
@@ -253,7 +265,7 @@ pub fn run(args: &SimulateArgs) -> Result<ExitCode, CliError> {
             )
             .map_err(|e| e.in_file(&args.file))?;
             match args.format {
-                Format::Json => outln!("{}", serde_json::to_string_pretty(&run).expect("serialisable")),
+                SimulateFormat::Json => outln!("{}", serde_json::to_string_pretty(&run).expect("serialisable")),
                 _ => outln!(
                     "{}: general system, delay {} s, {} s simulated, step {} s: {} (decay rate of |w| {} 1/s +- {})",
                     args.file,
@@ -288,7 +300,7 @@ pub fn run(args: &SimulateArgs) -> Result<ExitCode, CliError> {
         }
     };
     let spacing = raw_spacing(&args.file)?;
-    if spacing.is_some() && args.format != Format::Json {
+    if spacing.is_some() && args.format != SimulateFormat::Json {
         eprintln!("note: the controller uses the file's formation.spacing as printed (eq. 47's d_ij); errors are measured against the least-squares formation");
     }
     let settings = SimSettings {
@@ -330,7 +342,7 @@ pub fn run(args: &SimulateArgs) -> Result<ExitCode, CliError> {
         }
     }
     match args.format {
-        Format::Json => outln!(
+        SimulateFormat::Json => outln!(
             "{}",
             serde_json::to_string_pretty(&outcome).expect("serialisable")
         ),

@@ -145,7 +145,7 @@ impl fmt::Display for SimError {
                 fix,
             } => write!(
                 f,
-                "{setting}: the run would need {} {quantity} ({because}), more than the cap of {} (a few seconds of work); {fix}",
+                "{setting}: the run would need {} {quantity} ({because}), more than the cap of {} {quantity}; {fix}",
                 short(*count),
                 short(*cap)
             ),

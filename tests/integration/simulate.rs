@@ -228,3 +228,75 @@ fn bad_usage_exits_two_with_a_message() {
     let r = run(["simulate", f.to_str().unwrap(), "--delay", "-1"]);
     assert_eq!(r.code, 2);
 }
+
+#[test]
+fn simulate_help_offers_only_the_formats_it_supports() {
+    // Regression: `simulate --help` offered `junit`, which the command then refused.
+    let help = run(["simulate", "--help"]);
+    assert_eq!(help.code, 0);
+    assert!(!help.stdout.contains("junit"), "{}", help.stdout);
+    let p = topology("classic-2x2.json");
+    let junit = run([
+        "simulate",
+        p.to_str().unwrap(),
+        "--delay",
+        "1",
+        "--format",
+        "junit",
+    ]);
+    assert_eq!(junit.code, 2);
+    assert!(
+        junit.stderr.contains("possible values: text, json"),
+        "{}",
+        junit.stderr
+    );
+}
+
+#[test]
+fn simulate_cap_messages_state_the_cap_and_the_fix_without_a_time_claim() {
+    // Regression: the sample cap message said "more than the cap of 5e5 (a few seconds of work)":
+    // the cap on recorded samples is about the size of the series, not time, and the message
+    // did not say that leaving out --csv and --svg avoids it.
+    let dir = tempdir("simulate-sample-cap");
+    let csv = dir.join("series.csv");
+    let fig2 = topology("tao2025-fig2.json");
+    let r = run([
+        "simulate",
+        fig2.to_str().unwrap(),
+        "--delay",
+        "1",
+        "--duration",
+        "10000",
+        "--csv",
+        csv.to_str().unwrap(),
+    ]);
+    assert_eq!(r.code, 2, "{}", r.stderr);
+    assert!(
+        r.stderr
+            .contains("more than the cap of 5e5 recorded ship-samples")
+            && r.stderr.contains("--csv")
+            && r.stderr.contains("--duration")
+            && !r.stderr.contains("few seconds"),
+        "{}",
+        r.stderr
+    );
+    assert!(!csv.exists());
+    // The step cap names its count and unit, and no time either.
+    let r = run([
+        "simulate",
+        fig2.to_str().unwrap(),
+        "--delay",
+        "1",
+        "--duration",
+        "1e6",
+    ]);
+    assert_eq!(r.code, 2, "{}", r.stderr);
+    assert!(
+        r.stderr
+            .contains("more than the cap of 1.818e6 integration steps")
+            && r.stderr.contains("give a duration of at most 90909 s")
+            && !r.stderr.contains("few seconds"),
+        "{}",
+        r.stderr
+    );
+}

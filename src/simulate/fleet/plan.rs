@@ -13,9 +13,9 @@
 //! delays stay away from 0); (d) an eighth of a sine profile's period.
 //!
 //! **Caps.** The work of a run is about `steps x (states + links)`; a run that would exceed
-//! [`WORK_CAP`] units (a few seconds) is refused before it starts, naming the setting that
-//! makes it long, the count, the cap and what to change. Recorded series are capped at
-//! [`SAMPLE_CAP`] ship-samples (the CSV would be about 60 MB).
+//! [`WORK_CAP`] units is refused before it starts, naming the setting that makes it long, the
+//! count, the cap (in integration steps for this fleet) and what to change. Recorded series are
+//! capped at [`SAMPLE_CAP`] ship-samples (the CSV would be about 60 MB).
 
 use super::super::coupling::{Coupling, Link};
 use super::super::delay_profile::DelayProfileSpec;
@@ -402,7 +402,7 @@ fn check_caps(
                 short(t)
             ),
             fix: format!(
-                "give a sample interval of at least {} s, or a shorter duration",
+                "give a sample interval of at least {} s, a shorter --duration, or leave out --csv and --svg (the series is recorded only for them)",
                 short(t * n / SAMPLE_CAP)
             ),
         });
