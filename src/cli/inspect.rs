@@ -16,7 +16,7 @@ use std::process::ExitCode;
 
 use serde_json::{json, Value};
 
-use super::{CliError, Format};
+use super::CliError;
 use delaycert::model::graph::{self, name_list};
 use delaycert::model::scenario::ReferenceKind;
 use delaycert::model::topology::{
@@ -26,6 +26,16 @@ use delaycert::model::{DelaySystem, Fleet, Formulation, Plant, Topology};
 use delaycert::spectral::summary::{analyse_plant, SystemAnalysis};
 use delaycert::spectral::{DelayFreeStability, SpectralError};
 use delaycert::structure::{Block, BlockKind, Structure};
+
+/// What `inspect` prints on stdout.
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum InspectFormat {
+    /// For a person.
+    #[default]
+    Text,
+    /// Only JSON on stdout; diagnostics on stderr.
+    Json,
+}
 
 /// Which closed-loop coordinates to show.
 #[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq, Default)]
@@ -39,12 +49,18 @@ pub enum InspectFormulation {
 
 /// Arguments of `delaycert inspect`.
 #[derive(clap::Args, Debug)]
+#[command(
+    after_help = "Exit codes: 0 the file was read and stability at delay 0 decided (stable or not), \
+2 bad input or usage, 3 stability at delay 0 undecidable, or the spectral computations failed \
+(two independent computations disagree, no convergence, a block too large for the general \
+method)."
+)]
 pub struct InspectArgs {
     /// Input file.
     pub file: String,
     /// Output format (json: only JSON on stdout).
-    #[arg(long, value_enum, default_value_t = Format::Text)]
-    pub format: Format,
+    #[arg(long, value_enum, default_value_t = InspectFormat::Text)]
+    pub format: InspectFormat,
     /// Closed-loop coordinates.
     #[arg(long, value_enum, default_value_t = InspectFormulation::Reduced)]
     pub formulation: InspectFormulation,
@@ -79,11 +95,6 @@ pub fn run(args: &InspectArgs) -> Result<ExitCode, CliError> {
         InspectFormulation::Reduced => Formulation::Reduced,
         InspectFormulation::Paper => Formulation::Paper,
     };
-    if args.format == Format::Junit {
-        return Err(CliError::Usage(
-            "inspect: --format junit is for certify; use text or json".into(),
-        ));
-    }
     // E and F themselves are only formed for --matrices (dense, 4 N^2 bytes each); the rest
     // comes from the blocks. The call also refuses --formulation paper for a general system.
     let sys = match (&topology.plant, args.matrices) {
@@ -102,7 +113,7 @@ pub fn run(args: &InspectArgs) -> Result<ExitCode, CliError> {
         matrices: if args.matrices { sys.as_ref() } else { None },
     };
     match args.format {
-        Format::Json => {
+        InspectFormat::Json => {
             let v = to_json(&topology, &details, &shape, &analysis);
             let text = serde_json::to_string_pretty(&v).map_err(|e| {
                 CliError::Usage(format!(
@@ -363,19 +374,23 @@ fn text(
             format_number(r)
         );
     }
-    let sc = &topology.scenario;
-    let _ = writeln!(
-        o,
-        "Scenario           {} initial states, reference {} at {} m/s, {} s simulated",
-        if sc.initial.is_some() {
-            "given"
-        } else {
-            "default"
-        },
-        reference_name(sc.reference.kind),
-        format_number(sc.reference.speed),
-        format_number(sc.duration)
-    );
+    // The scenario (initial states of ships, reference velocity) is about a fleet; `simulate` of
+    // a general system takes only --delay and --duration.
+    if let Plant::Fleet(_) = &topology.plant {
+        let sc = &topology.scenario;
+        let _ = writeln!(
+            o,
+            "Scenario           {} initial states, reference {} at {} m/s, {} s simulated",
+            if sc.initial.is_some() {
+                "given"
+            } else {
+                "default"
+            },
+            reference_name(sc.reference.kind),
+            format_number(sc.reference.speed),
+            format_number(sc.duration)
+        );
+    }
     if let Some(m) = sys.matrices {
         for (label, m) in [("E", &m.e), ("F", &m.f)] {
             let _ = writeln!(o, "\n{label} =");

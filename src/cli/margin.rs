@@ -8,7 +8,7 @@ use std::process::ExitCode;
 
 use serde::Serialize;
 
-use super::{CliError, Format};
+use super::CliError;
 use delaycert::model::topology::{load_with, LoadOptions};
 use delaycert::model::{Formulation, Plant};
 use delaycert::spectral::{
@@ -17,6 +17,16 @@ use delaycert::spectral::{
 
 /// Crossings listed one per line in text output.
 const CROSSING_ROWS: usize = 60;
+
+/// What `margin` prints on stdout.
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum MarginFormat {
+    /// For a person.
+    #[default]
+    Text,
+    /// Only JSON on stdout; diagnostics on stderr.
+    Json,
+}
 
 /// Which closed-loop coordinates to analyse.
 #[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq, Default)]
@@ -43,8 +53,8 @@ pub struct MarginArgs {
     #[arg(long, value_name = "S", default_value_t = 20.0)]
     pub max_delay: f64,
     /// Output format (json: only JSON on stdout).
-    #[arg(long, value_enum, default_value_t = Format::Text)]
-    pub format: Format,
+    #[arg(long, value_enum, default_value_t = MarginFormat::Text)]
+    pub format: MarginFormat,
     /// Closed-loop coordinates.
     #[arg(long, value_enum, default_value_t = MarginFormulation::Reduced)]
     pub formulation: MarginFormulation,
@@ -76,11 +86,6 @@ fn spectral_err(file: &str) -> impl Fn(SpectralError) -> CliError + '_ {
 
 /// Runs `delaycert margin`.
 pub fn run(args: &MarginArgs) -> Result<ExitCode, CliError> {
-    if args.format == Format::Junit {
-        return Err(CliError::Usage(
-            "--format junit is only for `certify`; use text or json".into(),
-        ));
-    }
     if !(args.max_delay.is_finite() && args.max_delay > 0.0) {
         return Err(CliError::Usage(format!(
             "--max-delay {}: must be a positive number of seconds",
@@ -145,7 +150,7 @@ pub fn run(args: &MarginArgs) -> Result<ExitCode, CliError> {
         Plant::General(_) => Formulation::General.as_str(),
     };
     match args.format {
-        Format::Json => {
+        MarginFormat::Json => {
             let v = MarginJson {
                 name: &topology.name,
                 formulation: shown_formulation,

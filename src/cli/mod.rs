@@ -109,18 +109,6 @@ pub fn note(line: &str) {
     let _ = writeln!(std::io::stderr().lock(), "{line}");
 }
 
-/// Output format shared by the subcommands.
-#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq, Default)]
-pub enum Format {
-    /// For a person.
-    #[default]
-    Text,
-    /// Only JSON on stdout; diagnostics on stderr.
-    Json,
-    /// JUnit XML (certify only).
-    Junit,
-}
-
 /// Entry point of the binary.
 pub fn main() -> ExitCode {
     let cli = match Cli::try_parse() {

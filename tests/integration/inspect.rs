@@ -317,3 +317,42 @@ fn chain_with_one_pinned_ship_is_one_ship_components() {
     assert!(j.structure.blocks.iter().all(|b| b.states <= 2));
     assert_eq!(j.structure.largest_block, 2);
 }
+
+#[test]
+fn inspect_help_offers_only_its_formats_and_states_the_exit_codes() {
+    // Regression: `inspect --help` offered `junit`, which the command then refused, and did not
+    // say what its exit codes mean.
+    let help = run(["inspect", "--help"]);
+    assert_eq!(help.code, 0);
+    assert!(!help.stdout.contains("junit"), "{}", help.stdout);
+    assert!(
+        help.stdout.contains("Exit codes: 0 ")
+            && help.stdout.contains("2 bad input")
+            && help.stdout.contains("3 "),
+        "{}",
+        help.stdout
+    );
+    let p = topology("classic-2x2.json");
+    let junit = run(["inspect", p.to_str().unwrap(), "--format", "junit"]);
+    assert_eq!(junit.code, 2);
+    assert!(
+        junit.stderr.contains("possible values: text, json"),
+        "{}",
+        junit.stderr
+    );
+}
+
+#[test]
+fn inspect_general_system_prints_no_scenario_line() {
+    // Regression: `inspect` on a general system printed "Scenario ... reference constant at
+    // 1 m/s, 200 s simulated", which is about ships and does not apply to `w' = E w + F w(t - tau)`.
+    let p = topology("classic-2x2.json");
+    let r = run(["inspect", p.to_str().unwrap()]);
+    assert_eq!(r.code, 0, "{}", r.stderr);
+    assert!(r.stdout.contains("General delay system"), "{}", r.stdout);
+    assert!(!r.stdout.contains("Scenario"), "{}", r.stdout);
+    // A fleet still shows its scenario.
+    let fleet = run(["inspect", topology("tao2025-fig2.json").to_str().unwrap()]);
+    assert_eq!(fleet.code, 0, "{}", fleet.stderr);
+    assert!(fleet.stdout.contains("Scenario "), "{}", fleet.stdout);
+}

@@ -308,3 +308,24 @@ fn margin_refuses_an_oversized_component_by_name() {
         );
     }
 }
+
+#[test]
+fn margin_help_offers_only_the_formats_it_supports() {
+    // Regression: `margin --help` offered `junit`, which the command then refused.
+    let help = run(["margin", "--help"]);
+    assert_eq!(help.code, 0);
+    assert!(
+        help.stdout.contains("text") && help.stdout.contains("json"),
+        "{}",
+        help.stdout
+    );
+    assert!(!help.stdout.contains("junit"), "{}", help.stdout);
+    let p = topology("classic-2x2.json");
+    let junit = run(["margin", p.to_str().unwrap(), "--format", "junit"]);
+    assert_eq!(junit.code, 2);
+    assert!(
+        junit.stderr.contains("--format") && junit.stderr.contains("possible values: text, json"),
+        "{}",
+        junit.stderr
+    );
+}
