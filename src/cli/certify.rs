@@ -457,11 +457,7 @@ fn text(run: &CertifyRun, r: &Report, report_path: Option<&str>) -> String {
                     block_tag(k)
                 );
             } else {
-                let _ = writeln!(
-                    s,
-                    "  undecided    {}the solver could not decide at {t:.6} s (treated as not certified): {d}",
-                    block_tag(k)
-                );
+                let _ = writeln!(s, "{}", undecided_line(&block_tag(k), *t, d));
             }
         }
     }
@@ -693,9 +689,54 @@ pub fn error_output(format: CertifyFormat, message: &str) -> String {
     }
 }
 
+/// The line of a probe the solver could not decide below the smallest delay decided
+/// infeasible: `tag` names the block (or is empty), `t` is the probe's delay and `detail` the
+/// criterion's words.
+fn undecided_line(tag: &str, t: f64, detail: &str) -> String {
+    format!(
+        "  undecided    {tag}the solver could not decide at {} s (treated as not certified): {detail}",
+        delaycert::simulate::format::short(t)
+    )
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn undecided_probe_line_says_the_delay_once_in_short_form() {
+        // Regression: the line read "the solver could not decide at 0.000005 s (treated as not
+        // certified): at delay 0.000004802783406988554: Bessel-Legendre order 8 at h =
+        // 0.000004802783406988554: solver stopped ...": the delay three times, twice in 19 digits.
+        let t = 0.000004802783406988554;
+        let sys = delaycert::model::DelaySystem {
+            e: faer::mat![[-2.0, 0.0], [0.0, -0.9]],
+            f: faer::mat![[-1.0, 0.0], [-1.0, -1.0]],
+            formulation: Formulation::General,
+        };
+        let settings = delaycert::criteria::lkf::SdpSettings {
+            max_iter: 1,
+            ..Default::default()
+        };
+        let bl = delaycert::criteria::bessel_legendre::BesselLegendre::new(
+            8,
+            delaycert::criteria::bessel_legendre::Family::Hierarchy,
+            settings,
+        );
+        let probe = delaycert::criteria::certify::probe(&sys, &bl, t);
+        let delaycert::criteria::search::ProbeResult::Inconclusive { detail } = &probe.result
+        else {
+            panic!("one solver iteration cannot decide: {:?}", probe.result);
+        };
+        let line = undecided_line("block 5: ", t, detail);
+        assert!(
+            line.starts_with("  undecided    block 5: the solver could not decide at 4.803e-6 s (treated as not certified): Bessel-Legendre order 8"),
+            "{line}"
+        );
+        assert_eq!(line.matches("4.80").count(), 1, "{line}");
+        assert!(!line.contains("0.000004802783406988554"), "{line}");
+        assert!(line.contains("solver"), "{line}");
+    }
 
     #[test]
     fn printed_delays_are_rounded_down() {

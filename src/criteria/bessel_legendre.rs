@@ -380,7 +380,7 @@ impl Criterion for BesselLegendre {
             s = s.tightened();
         }
         let th = theorem(&sys.e, &sys.f, delay, self.order, self.ends);
-        lkf::solve(&th, &s, delay, &format!("{} at h = {delay}", self.label()))
+        lkf::solve(&th, &s, delay, &self.label())
     }
 
     fn conditions(

@@ -311,14 +311,12 @@ pub fn probe_as(sys: &DelaySystem, criterion: &dyn Criterion, tau: f64, target: 
         SolveOutcome::Infeasible { margin, .. } => plain(ProbeResult::NotCertified {
             margin: margin.map(|m| m.min(0.0)),
         }),
-        SolveOutcome::Inconclusive { detail } => plain(ProbeResult::Inconclusive {
-            detail: format!("at delay {tau}: {detail}"),
-        }),
+        // The probe's delay travels with its result (search trace, progress, report): the
+        // detail does not repeat it.
+        SolveOutcome::Inconclusive { detail } => plain(ProbeResult::Inconclusive { detail }),
         SolveOutcome::Refused { detail } => Probe {
             refused: Some(detail.clone()),
-            ..plain(ProbeResult::Inconclusive {
-                detail: format!("at delay {tau}: {detail}"),
-            })
+            ..plain(ProbeResult::Inconclusive { detail })
         },
     }
 }

@@ -401,7 +401,7 @@ fn normalisation(th: &Theorem, vars: &[SymVar]) -> ScalarExpr {
 /// Solves the theorem's margin problem: every LMI strict with margin t, the traces of the
 /// positive-definite conditions summing to 1 ([`normalisation`]), t maximised; the returned
 /// unknowns are re-checked in floating point. `delay` is recorded in the solution; `what` names
-/// the criterion and the delay in messages.
+/// the criterion in messages (not the delay: the caller reports it with the outcome).
 pub fn solve(th: &Theorem, settings: &SdpSettings, delay: f64, what: &str) -> SolveOutcome {
     let mut prob = Problem::new();
     let vars = sdp_vars(th, &mut prob);

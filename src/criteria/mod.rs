@@ -179,7 +179,8 @@ pub enum SolveOutcome {
     },
     /// The solver could not decide (almost solved, iteration limit, numerical error).
     Inconclusive {
-        /// Why, in words.
+        /// Why, in words, naming the criterion but not the delay (the caller reports the delay
+        /// with the outcome).
         detail: String,
     },
     /// The problem was refused before it was built or solved (too large for the memory limit).

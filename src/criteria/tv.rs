@@ -141,7 +141,7 @@ impl Criterion for TimeVarying {
     }
 
     fn solve(&self, sys: &DelaySystem, delay: f64, attempt: usize) -> SolveOutcome {
-        let what = format!("{} at h = {delay}", self.spec());
+        let what = self.spec();
         if let Err(detail) = check_input(sys, delay) {
             return SolveOutcome::Inconclusive {
                 detail: format!("{what}: {detail}"),

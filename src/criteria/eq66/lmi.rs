@@ -228,14 +228,14 @@ pub fn solve(sys: &DelaySystem, tau: f64, settings: &Eq66Settings) -> Eq66Outcom
             detail: format!("eq. 66 for N = {n} states: {e}"),
         },
         Err(e) => Eq66Outcome::Inconclusive {
-            detail: format!("eq. 66 SDP at tau = {tau}: {e}"),
+            detail: format!("eq. 66 SDP: {e}"),
         },
         Ok(StrictOutcome::NotStrictlyFeasible { margin, detail }) => Eq66Outcome::Infeasible {
             margin,
-            detail: format!("eq. 66 at tau = {tau}: {detail}"),
+            detail: format!("eq. 66: {detail}"),
         },
         Ok(StrictOutcome::Inconclusive { detail, .. }) => Eq66Outcome::Inconclusive {
-            detail: format!("eq. 66 at tau = {tau}: {detail}"),
+            detail: format!("eq. 66: {detail}"),
         },
         Ok(StrictOutcome::Feasible { margin, solution }) => {
             let sol = Eq66Solution {
@@ -248,9 +248,7 @@ pub fn solve(sys: &DelaySystem, tau: f64, settings: &Eq66Settings) -> Eq66Outcom
             match float_check(sys, &sol) {
                 Ok(()) => Eq66Outcome::Feasible(sol),
                 Err(why) => Eq66Outcome::Inconclusive {
-                    detail: format!(
-                        "eq. 66 at tau = {tau}: solver claimed margin {margin:.3e} but {why}"
-                    ),
+                    detail: format!("eq. 66: solver claimed margin {margin:.3e} but {why}"),
                 },
             }
         }
