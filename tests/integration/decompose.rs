@@ -135,6 +135,23 @@ fn decomposition_reaches_the_full_lmi_on_every_shipped_topology() {
             "{}: decomposed {a} below the full LMI's {b}",
             f.display()
         );
+        // Without repeated Laplacian eigenvalues the full SDP is well conditioned enough to
+        // reach the same supremum: the two agree to the tolerance. (With a repeated, defective
+        // eigenvalue it stops short: chain-5 1.3123 s full against 1.3972 s decomposed.)
+        let eigs = &auto.summary.laplacian_eigenvalues;
+        let distinct = !eigs.is_empty()
+            && eigs.iter().enumerate().all(|(i, x)| {
+                eigs[i + 1..]
+                    .iter()
+                    .all(|y| (x[0] - y[0]).abs() + (x[1] - y[1]).abs() > 1e-9)
+            });
+        if distinct {
+            assert!(
+                (a - b).abs() <= 2.0 * tol * b.max(1.0),
+                "{}: distinct eigenvalues, decomposed {a} vs full {b}",
+                f.display()
+            );
+        }
         let supremum = auto
             .decomposition
             .blocks
