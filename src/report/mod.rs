@@ -381,9 +381,9 @@ pub struct DecompositionInfo {
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq, Default)]
 #[serde(deny_unknown_fields)]
 pub struct Timing {
-    /// The search and the proofs.
+    /// The certificate's split (the eigenvalue enclosures), the search and the proofs.
     pub certify: f64,
-    /// The exact margin.
+    /// The exact split (components, eigenvalues), the decision at tau = 0 and the exact margin.
     pub exact: f64,
     /// The simulation cross-checks.
     pub simulate: f64,
