@@ -24,7 +24,7 @@ use std::collections::HashMap;
 
 use rayon::prelude::*;
 
-use super::certify::{certify_above, probe_as, Certification, KnownBound, Rejection, Stop, Target};
+use super::certify::{certify_as, probe_as, Certification, KnownBound, Rejection, Stop, Target};
 use super::search::{ProbeResult, SearchOutcome, SearchSettings};
 use super::Criterion;
 use crate::model::DelaySystem;
@@ -77,12 +77,11 @@ impl BlocksCertification {
 }
 
 /// How the likely binding block (the one with the smallest exact margin) is searched, given its
-/// index and block: [`certify_blocks`] uses the plain search of [`certify_above`];
-/// `--criterion best` a rung's goal-first search.
+/// index and block: [`certify_blocks`] uses the plain search of [`certify_as`];
+/// `--criterion best` hands in the certification its ladder already climbed on that block.
 pub type FirstSearch<'a> = &'a (dyn Fn(usize, &Block) -> Certification + Sync);
 
-/// A search of one probe at `tau` (a block checked at the candidate delay); a delay at or
-/// below `floor` is certified without a solve (and then the search holds no probe).
+/// A search of one probe at `tau` (a block checked at the candidate delay).
 fn single_probe(
     sys: &DelaySystem,
     criterion: &dyn Criterion,
@@ -201,29 +200,25 @@ pub fn certify_blocks(
     progress: &(dyn Fn(usize, usize, f64, &ProbeResult) + Sync),
 ) -> BlocksCertification {
     let first = |i: usize, b: &Block| {
-        certify_above(
+        certify_as(
             b.system,
             criterion,
             b.bound,
             settings,
             stop,
             &b.target,
-            0.0,
             &|k, tau, r| progress(i, k, tau, r),
         )
     };
-    certify_blocks_from(blocks, criterion, settings, stop, 0.0, &first, progress)
+    certify_blocks_from(blocks, criterion, settings, stop, &first, progress)
 }
 
-/// [`certify_blocks`] with the first block searched by `first`, and nothing solved at or below
-/// `floor` (delays a weaker criterion already proved for every block: `--criterion best`).
-/// A block that proves nothing above the floor has no certificate.
+/// [`certify_blocks`] with the first block (the likely binding one) searched by `first`.
 pub fn certify_blocks_from(
     blocks: &[Block],
     criterion: &dyn Criterion,
     settings: &SearchSettings,
     stop: &Stop,
-    floor: f64,
     first: FirstSearch,
     progress: &(dyn Fn(usize, usize, f64, &ProbeResult) + Sync),
 ) -> BlocksCertification {
@@ -262,14 +257,13 @@ pub fn certify_blocks_from(
     // others tie with it (they were only checked at its delay).
     let mut setter = 0;
     if let Some(u) = unstable {
-        results[u] = Some(certify_above(
+        results[u] = Some(certify_as(
             blocks[u].system,
             criterion,
             KnownBound::DelayFreeUnstable,
             settings,
             stop,
             &blocks[u].target,
-            floor,
             &|_, _, _| {},
         ));
     } else {
@@ -283,7 +277,7 @@ pub fn certify_blocks_from(
         results[f] = Some(c);
         setter = f;
         let mut pending: Vec<usize> = order[1..].to_vec();
-        while h > floor && !pending.is_empty() {
+        while h > 0.0 && !pending.is_empty() {
             // 3. Every pending block at h, in parallel (already in margin order).
             let checked: Vec<(usize, Certification)> = pending
                 .par_iter()
@@ -312,14 +306,13 @@ pub fn certify_blocks_from(
                 KnownBound::ExactMargin(t) => KnownBound::ExactMargin(t.min(h)),
                 _ => KnownBound::ExactMargin(h),
             };
-            let c = certify_above(
+            let c = certify_as(
                 blocks[g].system,
                 criterion,
                 bound,
                 settings,
                 stop,
                 &blocks[g].target,
-                floor,
                 &|k, tau, r| progress(g, k, tau, r),
             );
             solves += c.search.probes;

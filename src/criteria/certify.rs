@@ -176,24 +176,6 @@ pub fn certify_as(
     target: &Target,
     progress: &(dyn Fn(usize, f64, &ProbeResult) + Sync),
 ) -> Certification {
-    certify_above(sys, criterion, bound, settings, stop, target, 0.0, progress)
-}
-
-/// [`certify_as`] searching only above `floor`: a delay at or below it counts as certified
-/// without a solve (something else proved it: a weaker rung of `--criterion best`). Such
-/// delays are left out of the returned search, whose `lower` is this search's own proof (0
-/// when it proved nothing above the floor).
-#[allow(clippy::too_many_arguments)]
-pub fn certify_above(
-    sys: &DelaySystem,
-    criterion: &dyn Criterion,
-    bound: KnownBound,
-    settings: &SearchSettings,
-    stop: &Stop,
-    target: &Target,
-    floor: f64,
-    progress: &(dyn Fn(usize, f64, &ProbeResult) + Sync),
-) -> Certification {
     // Probes may run on several threads at once (k-section): shared state behind a lock.
     type Found = (
         Option<ProvenCertificate>,
@@ -203,9 +185,6 @@ pub fn certify_above(
     let found: Mutex<Found> = Mutex::new((None, Vec::new(), Vec::new()));
     let count = AtomicUsize::new(0);
     let run = |tau: f64| -> ProbeResult {
-        if tau <= floor {
-            return ProbeResult::Proven { margin: 0.0 };
-        }
         if stop.now() {
             return ProbeResult::Stopped;
         }
@@ -233,7 +212,7 @@ pub fn certify_above(
         progress(count.fetch_add(1, Ordering::Relaxed) + 1, tau, &p.result);
         p.result
     };
-    let mut search = match bound {
+    let search = match bound {
         KnownBound::ExactMargin(m) => largest_certified_delay(Some(m), settings, run),
         KnownBound::Unbounded => largest_certified_delay(None, settings, run),
         KnownBound::DelayFreeUnstable => SearchOutcome {
@@ -248,11 +227,6 @@ pub fn certify_above(
     };
     let (certificate, mut rejections, mut refused) =
         found.into_inner().unwrap_or_else(|e| e.into_inner());
-    if floor > 0.0 {
-        search.trace.retain(|(t, _)| *t > floor);
-        search.probes = search.trace.len();
-        search.lower = certificate.as_ref().map_or(0.0, |c| c.solution.delay);
-    }
     // Threads finish in any order; keep the report deterministic.
     rejections.sort_by(|a, b| a.delay.total_cmp(&b.delay));
     refused.sort_by(|a, b| a.0.total_cmp(&b.0));

@@ -391,7 +391,6 @@ pub fn certify_with(
                     climb.criterion.as_ref(),
                     &request.search,
                     &stop,
-                    0.0,
                     &|_, _| kept.clone(),
                     &on_probe,
                 )

@@ -53,29 +53,26 @@ pub fn plan(
 /// The smallest exact margin of the exact blocks `b` stands for (None when it stands for none,
 /// or the analysis has no per-block margins).
 fn block_bound(b: &CertBlock, a: &MarginAnalysis) -> Option<KnownBound> {
-    let mut bound: Option<KnownBound> = None;
-    for &k in &b.covers {
-        let m = match a.block_margins.get(k)? {
-            DelayMargin::Finite(t) => KnownBound::ExactMargin(*t),
-            DelayMargin::Infinite => KnownBound::Unbounded,
-            DelayMargin::Unstable => KnownBound::DelayFreeUnstable,
-        };
-        bound = Some(match (bound, m) {
-            (None, m) => m,
-            (Some(KnownBound::DelayFreeUnstable), _) | (_, KnownBound::DelayFreeUnstable) => {
-                KnownBound::DelayFreeUnstable
-            }
-            (Some(KnownBound::ExactMargin(s)), KnownBound::ExactMargin(t)) => {
-                KnownBound::ExactMargin(s.min(t))
-            }
-            (Some(KnownBound::ExactMargin(s)), KnownBound::Unbounded)
-            | (Some(KnownBound::Unbounded), KnownBound::ExactMargin(s)) => {
-                KnownBound::ExactMargin(s)
-            }
-            (Some(KnownBound::Unbounded), KnownBound::Unbounded) => KnownBound::Unbounded,
-        });
+    let margins = b
+        .covers
+        .iter()
+        .map(|&k| a.block_margins.get(k))
+        .collect::<Option<Vec<_>>>()?;
+    if margins.is_empty() {
+        return None;
     }
-    bound
+    if margins.iter().any(|m| **m == DelayMargin::Unstable) {
+        return Some(KnownBound::DelayFreeUnstable);
+    }
+    let finite = margins.iter().filter_map(|m| match m {
+        DelayMargin::Finite(t) => Some(*t),
+        _ => None,
+    });
+    Some(
+        finite
+            .reduce(f64::min)
+            .map_or(KnownBound::Unbounded, KnownBound::ExactMargin),
+    )
 }
 
 fn target(b: &CertBlock, plant: &Plant) -> Target {

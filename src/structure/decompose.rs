@@ -199,17 +199,6 @@ impl Decomposition {
         }
     }
 
-    /// Number of mode blocks' eigenvalues (a complex pair counts twice).
-    pub fn mode_count(&self) -> usize {
-        self.blocks
-            .iter()
-            .map(|b| match &b.part {
-                Part::Mode { disk, .. } => b.multiplicity * if disk.real { 1 } else { 2 },
-                _ => 0,
-            })
-            .sum()
-    }
-
     /// State dimension of the split, `sum_k dim_k x multiplicity_k`.
     pub fn states(&self) -> usize {
         self.blocks.iter().map(|b| b.dim() * b.multiplicity).sum()
