@@ -240,6 +240,12 @@ pub struct SdpSettings {
     pub kkt: KktSolver,
     /// Forward the solver log to stderr. Default false.
     pub verbose: bool,
+    /// Stop a solve at this instant (the run's `--time-limit`); the solver then reports an
+    /// undecided outcome. Default none.
+    pub deadline: Option<std::time::Instant>,
+    /// Refuse a solve whose estimated peak memory exceeds this many bytes (`--max-memory`,
+    /// divided by the solves run at once). Default none.
+    pub max_memory: Option<u64>,
 }
 
 impl Default for SdpSettings {
@@ -251,18 +257,23 @@ impl Default for SdpSettings {
             max_iter: 200,
             kkt: KktSolver::FaerSupernodal,
             verbose: false,
+            deadline: None,
+            max_memory: None,
         }
     }
 }
 
 impl SdpSettings {
-    /// From the user's options (`--strictness`, `--verbose`).
+    /// From the user's options (`--strictness`, `--verbose`, the deadline of `--time-limit`,
+    /// `--max-memory`).
     pub fn from_options(o: &super::SdpOptions) -> SdpSettings {
         let mut s = SdpSettings::default();
         if let Some(t) = o.threshold {
             s.threshold = t;
         }
         s.verbose = o.verbose;
+        s.deadline = o.deadline;
+        s.max_memory = o.max_memory;
         s
     }
 
@@ -291,7 +302,9 @@ impl SdpSettings {
         })
     }
 
-    fn strict(&self) -> StrictSettings {
+    /// The `sdp` crate's settings of a strict-feasibility solve (eq. 66 builds its own through
+    /// this too, so that every criterion honours the deadline and the memory limit alike).
+    pub(crate) fn strict(&self) -> StrictSettings {
         StrictSettings {
             solver: SolverSettings {
                 tol_gap_abs: self.tol_gap,
@@ -304,6 +317,12 @@ impl SdpSettings {
                 } else {
                     Verbosity::Quiet
                 },
+                time_limit: self.deadline.map_or(f64::INFINITY, |d| {
+                    d.saturating_duration_since(std::time::Instant::now())
+                        .as_secs_f64()
+                        .max(1e-3)
+                }),
+                max_memory_bytes: self.max_memory,
                 ..SolverSettings::default()
             },
             threshold: self.threshold,
@@ -425,6 +444,9 @@ pub fn solve(th: &Theorem, settings: &SdpSettings, delay: f64, what: &str) -> So
         };
     }
     match sdp::strictly_feasible(&prob, &settings.strict()) {
+        Err(e @ sdp::SdpError::TooLarge { .. }) => SolveOutcome::Refused {
+            detail: format!("{what}: {e}"),
+        },
         Err(e) => SolveOutcome::Inconclusive {
             detail: format!("{what}: {e}"),
         },

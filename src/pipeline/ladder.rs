@@ -79,6 +79,9 @@ pub enum RungEnd {
     Budget,
     /// Not started: the budget had run out.
     NotStarted,
+    /// Its SDP was refused by `--max-memory` before it was built: the ladder stops, since every
+    /// higher rung is larger.
+    TooLarge,
 }
 
 impl RungEnd {
@@ -89,6 +92,7 @@ impl RungEnd {
             RungEnd::Searched => "searched",
             RungEnd::Budget => "stopped by the budget",
             RungEnd::NotStarted => "not started (budget)",
+            RungEnd::TooLarge => "too large for --max-memory",
         }
     }
 }
@@ -267,6 +271,9 @@ pub fn climb_with(
             progress,
         );
         let certified = certification.certified_delay();
+        // A rung refused for memory ends the climb: the rungs above it are larger still.
+        let too_large = !certification.refused.is_empty();
+        let end = if too_large { RungEnd::TooLarge } else { end };
         rungs.push(Rung {
             spec: criterion.spec(),
             coverage: criterion.coverage(),
@@ -278,6 +285,7 @@ pub fn climb_with(
         });
         let index = rungs.len() - 1;
         let done = end == RungEnd::ReachedTarget
+            || too_large
             || target.is_some_and(|t| certified >= t)
             || (exact.is_none() && certified >= search.max_delay)
             || bound == KnownBound::DelayFreeUnstable;

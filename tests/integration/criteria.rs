@@ -1013,3 +1013,77 @@ fn a_short_budget_stops_the_ladder_honestly() {
     assert!(!r.stdout.contains("budget exhausted"), "{}", r.stdout);
     assert!(!r.stdout.contains("undecided"), "{}", r.stdout);
 }
+
+/// Regression: `--max-memory` (and the time limit inside a solve) reached only eq. 66; the
+/// Lyapunov-Krasovskii criteria built their solver settings without them, so a Wirtinger LMI
+/// that eq. 66's guard would refuse was solved whatever the limit. Every criterion now refuses
+/// alike: under a 4 MiB limit (2 MiB per solve, below the SDP layer's 8 MiB base) nothing is
+/// solved.
+#[test]
+fn every_criterion_honours_max_memory() {
+    let f = topology("tao2025-fig2.json");
+    for spec in ["eq66", "wirtinger", "bessel-legendre:2"] {
+        let r = run([
+            "certify",
+            f.to_str().unwrap(),
+            "--criterion",
+            spec,
+            "--decompose",
+            "none",
+            "--no-simulation",
+            "--max-memory",
+            "4M",
+        ]);
+        assert_eq!(r.code, 2, "{spec}: {}{}", r.stdout, r.stderr);
+        assert!(r.stderr.contains("--max-memory"), "{spec}: {}", r.stderr);
+    }
+    // The time-varying criteria share the same settings.
+    let r = run([
+        "certify",
+        f.to_str().unwrap(),
+        "--criterion",
+        "jensen",
+        "--delay-class",
+        "any",
+        "--decompose",
+        "none",
+        "--no-simulation",
+        "--max-memory",
+        "4M",
+    ]);
+    assert_eq!(r.code, 2, "jensen:any: {}{}", r.stdout, r.stderr);
+}
+
+/// With every criterion honouring `--max-memory`, a rung of `--criterion best` too large for the
+/// limit ends the ladder (the rungs above are larger still) and the strongest proven rung is
+/// kept, instead of failing the run. Estimates on the classic 2x2 system, one solve at a time:
+/// wirtinger 8.1 MiB, bessel-legendre:2 8.2 MiB, bessel-legendre:3 8.5 MiB (from the refusal
+/// messages of each criterion alone under a 1 MiB limit), so 8.4 MiB admits the first two.
+#[test]
+fn best_stops_at_the_first_rung_too_large_for_max_memory_and_keeps_the_proof() {
+    let r = run([
+        "certify",
+        topology("classic-2x2.json").to_str().unwrap(),
+        "--criterion",
+        "best",
+        "--decompose",
+        "none",
+        "--no-simulation",
+        "--parallel",
+        "1",
+        "--max-memory",
+        "8.4M",
+    ]);
+    assert_eq!(r.code, 0, "{}{}", r.stdout, r.stderr);
+    assert!(
+        r.stdout.contains("too large for --max-memory") && r.stdout.contains("(kept)"),
+        "{}",
+        r.stdout
+    );
+    let kept = r
+        .stdout
+        .lines()
+        .find(|l| l.contains("(kept)"))
+        .unwrap_or_default();
+    assert!(kept.contains("bessel-legendre:2"), "{}", r.stdout);
+}

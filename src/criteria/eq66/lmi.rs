@@ -20,10 +20,7 @@
 
 use crate::model::DelaySystem;
 use faer::{Mat, MatRef, Side};
-use sdp::{
-    BlockMatrix, KktSolver, MatExpr, Problem, Sense, SolverSettings, StrictOutcome, StrictSettings,
-    SymVar, Verbosity,
-};
+use sdp::{BlockMatrix, KktSolver, MatExpr, Problem, Sense, StrictOutcome, StrictSettings, SymVar};
 
 /// Settings of one eq. 66 solve; every field documented with its default.
 #[derive(Clone, Debug)]
@@ -99,30 +96,17 @@ impl Eq66Settings {
     }
 
     fn strict(&self) -> StrictSettings {
-        let solver = SolverSettings {
-            tol_gap_abs: self.tol_gap,
-            tol_gap_rel: self.tol_gap,
+        crate::criteria::lkf::SdpSettings {
+            threshold: self.threshold,
+            tol_gap: self.tol_gap,
             tol_feas: self.tol_feas,
             max_iter: self.max_iter,
             kkt: self.kkt,
-            verbosity: if self.verbose {
-                Verbosity::Stderr
-            } else {
-                Verbosity::Quiet
-            },
-            time_limit: self.deadline.map_or(f64::INFINITY, |d| {
-                d.saturating_duration_since(std::time::Instant::now())
-                    .as_secs_f64()
-                    .max(1e-3)
-            }),
-            max_memory_bytes: self.max_memory,
-            ..SolverSettings::default()
-        };
-        StrictSettings {
-            solver,
-            threshold: self.threshold,
-            margin_cap: 1.0,
+            verbose: self.verbose,
+            deadline: self.deadline,
+            max_memory: self.max_memory,
         }
+        .strict()
     }
 }
 
