@@ -713,6 +713,8 @@ fn repro_certify_ring_13_slow() {
     let d = rep.decomposition.as_ref().expect("decomposition");
     assert_eq!(d.summary, "13 ships -> 1 component -> 12 modes");
     assert_eq!(d.blocks, rep.certificate.as_ref().unwrap().blocks.len());
+    // Measured 26 solves: one bisection of the binding mode and one check of each other block.
+    // Bisecting all 13 blocks would take about 13 x 20; 80 leaves room without allowing that.
     assert!(rep.search.solves <= 80, "{} solves", rep.search.solves);
     let exact = exact_margin(&rep);
     assert!(
