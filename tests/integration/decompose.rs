@@ -100,8 +100,8 @@ fn decomposed_certificates_never_exceed_the_exact_margin_on_500_random_fleets() 
             }
         }
     }
-    // Measured: 496 of 500 certified, 496 with a finite margin (the 4 others are unstable
-    // without delay); 400 is the floor below which the study would be too thin to mean much.
+    // Measured: 496 of 500 certified and 496 with a finite exact margin; 400 is the floor
+    // below which the study would be too thin to mean much.
     assert!(
         certified >= 400 && finite >= 400,
         "{certified} of 500 fleets certified, {finite} with a finite margin"
