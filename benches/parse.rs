@@ -9,7 +9,8 @@ use std::fmt::Write as _;
 use std::time::Instant;
 
 use delaycert::model::topology::{load, load_detailed, LoadOptions};
-use delaycert::model::{system_summary, Formulation};
+use delaycert::model::Formulation;
+use delaycert::spectral::summary::system_summary;
 
 fn neighbours(i: usize, n: usize) -> [usize; 3] {
     [(i + n - 1) % n, (i + n - 2) % n, (i + 1) % n]

@@ -6,11 +6,11 @@
 
 use std::time::Instant;
 
+use delaycert::model::scenario::{DelayProfileSpec, ModelKind, Scenario};
 use delaycert::model::{closed_loop::closed_loop, Formulation};
 use delaycert::simulate::{
     rightmost_root, simulate_fleet, simulate_system, SimSettings, SystemRunOptions,
 };
-use delaycert::simulate::{DelayProfileSpec, ModelKind, Scenario};
 use delaycert::spectral::rightmost_roots;
 
 fn time<T>(label: &str, reps: usize, mut f: impl FnMut() -> T) {

@@ -9,12 +9,13 @@
 
 use std::time::Instant;
 
+use delaycert::conditions::Unknowns;
 use delaycert::criteria::eq66::lmi::{self as eq66, Eq66Outcome, Eq66Settings};
 use delaycert::criteria::eq66::Eq66;
-use delaycert::criteria::Unknowns;
+use delaycert::criteria::Criterion;
 use delaycert::model::closed_loop::closed_loop;
 use delaycert::model::{Fleet, Formulation};
-use delaycert::verify::{prove, ProofOutcome};
+use delaycert::proof::ProofOutcome;
 use faer::Mat;
 
 fn main() {
@@ -55,7 +56,9 @@ fn main() {
         let mut outcome = None;
         for _ in 0..5 {
             let t0 = Instant::now();
-            let o = prove(&Eq66::default(), &sys, tau, &unknowns).expect("well-formed certificate");
+            let o = Eq66::default()
+                .prove(&sys, tau, &unknowns)
+                .expect("well-formed certificate");
             times.push(t0.elapsed().as_secs_f64() * 1e3);
             outcome = Some(o);
         }

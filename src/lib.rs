@@ -18,26 +18,49 @@
 //! such `tau` with the Clarabel SDP solver ([`criteria`]), computes the exact delay margin that
 //! no certificate can exceed ([`spectral`]), cross-checks both by simulating the formation
 //! ([`simulate`]), and re-verifies the reported certificate in exact arithmetic without the solver
-//! ([`verify`]).
+//! ([`proof`], driven by [`pipeline::verify`]).
 //!
-//! Layers (dependencies flow one way: the binary's command line -> everything, `criteria` -> `sdp` + `model`):
-//! - [`model`]: topology files, validation, the matrices E and F;
-//! - [`criteria`]: one module per stability theorem (eq. 66 first) and the delay search;
-//! - [`structure`]: the exact split of a fleet into components and modes (small blocks);
-//! - [`spectral`]: exact delay margin, crossings, rightmost characteristic roots;
+//! ## Layers
+//!
+//! A module imports only the modules above it in this list (checked by the test
+//! `layering` in `tests/integration/`, which reads every `crate::` path of the sources):
+//!
+//! - [`exact`]: binary64 numbers as dyadic rationals, the positive-definiteness proof;
+//! - [`format`]: short forms of numbers for messages;
+//! - [`resources`]: the machine's memory and the default `--max-memory`;
+//! - [`model`]: topology files, validation, the fleet, general systems, the matrices E and F;
+//! - [`structure`]: the exact split of a fleet into components and Laplacian modes (factors of
+//!   the characteristic function, and the certificate's blocks), rigorous eigenvalue enclosures;
+//! - [`spectral`]: exact delay margin, crossings, rightmost characteristic roots, the decision
+//!   of stability at `tau = 0`;
 //! - [`simulate`]: delay-differential-equation integrator, linear and ship models;
-//! - [`verify`]: solver-free proof that a stored certificate is valid;
-//! - [`report`]: the serde types of the JSON report (`delaycert.report/1`);
+//! - [`conditions`]: the exact conditions a certificate is proven by (shared vocabulary of the
+//!   criteria and the proof);
+//! - [`proof`]: the solver-free proof of those conditions, for a system or a mode disk;
+//! - [`criteria`]: one module per stability theorem (eq. 66 first) and the delay searches;
+//! - [`report`]: the serde types of every JSON file the tool writes;
 //! - [`plot`]: every figure (gain maps, stability chart) as SVG, and PNG through resvg;
+//! - [`pipeline`]: the jobs (`certify`, `verify`, `sweep`, `merge`, loading), typed request in,
+//!   typed run out; the binary's command line sits on top of it.
+
+pub mod exact;
+pub mod format;
+pub mod resources;
+
+pub mod model;
+pub mod structure;
+
+pub mod spectral;
+
+pub mod simulate;
+
+pub mod conditions;
+pub mod proof;
 
 pub mod criteria;
-pub mod exact;
-pub mod model;
-pub mod pipeline;
-pub mod plot;
+
 pub mod report;
-pub mod resources;
-pub mod simulate;
-pub mod spectral;
-pub mod structure;
-pub mod verify;
+
+pub mod plot;
+
+pub mod pipeline;

@@ -2,7 +2,7 @@
 //! summary: no input may panic, and every error must name the file.
 #![no_main]
 
-use delaycert::model::summary::system_summary;
+use delaycert::spectral::summary::system_summary;
 use delaycert::model::topology::{parse, LoadOptions};
 use delaycert::model::Formulation;
 use libfuzzer_sys::fuzz_target;

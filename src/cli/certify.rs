@@ -9,7 +9,7 @@ use std::process::ExitCode;
 use super::args::{GainArgs, LoadArgs};
 use super::error::{EXIT_INCONCLUSIVE, EXIT_NO, EXIT_OK};
 use super::{emit, note, CliError};
-use delaycert::criteria::search::SearchSettings;
+use delaycert::criteria::ksection::SearchSettings;
 use delaycert::criteria::{DelayClass, Registry, SdpOptions};
 use delaycert::model::{Formulation, Plant};
 use delaycert::pipeline::certify::CertifyRun;
@@ -695,7 +695,7 @@ pub fn error_output(format: CertifyFormat, message: &str) -> String {
 fn undecided_line(tag: &str, t: f64, detail: &str) -> String {
     format!(
         "  undecided    {tag}the solver could not decide at {} s (treated as not certified): {detail}",
-        delaycert::simulate::format::short(t)
+        delaycert::format::short(t)
     )
 }
 
@@ -723,8 +723,8 @@ mod tests {
             delaycert::criteria::bessel_legendre::Family::Hierarchy,
             settings,
         );
-        let probe = delaycert::criteria::certify::probe(&sys, &bl, t);
-        let delaycert::criteria::search::ProbeResult::Inconclusive { detail } = &probe.result
+        let probe = delaycert::criteria::proven_search::probe(&sys, &bl, t);
+        let delaycert::criteria::ksection::ProbeResult::Inconclusive { detail } = &probe.result
         else {
             panic!("one solver iteration cannot decide: {:?}", probe.result);
         };

@@ -5,9 +5,9 @@ use std::process::ExitCode;
 
 use delaycert::model::ModelError;
 use delaycert::pipeline::PipelineError;
+use delaycert::proof::VerifyError;
 use delaycert::simulate::SimError;
 use delaycert::spectral::SpectralError;
-use delaycert::verify::VerifyError;
 
 /// Exit code: success / certified.
 pub const EXIT_OK: u8 = 0;

@@ -25,7 +25,7 @@ use delaycert::model::topology::{
 use delaycert::model::{DelaySystem, Fleet, Formulation, Plant, Topology};
 use delaycert::spectral::summary::{analyse_plant, SystemAnalysis};
 use delaycert::spectral::{DelayFreeStability, SpectralError};
-use delaycert::structure::{Block, BlockKind, Structure};
+use delaycert::structure::{Factor, FactorKind, Structure};
 
 /// What `inspect` prints on stdout.
 #[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq, Default)]
@@ -223,16 +223,16 @@ const TEXT_COMPONENT_ROWS: usize = 20;
 
 /// `6 ships -> 4 components -> 5 modes + the consensus velocity (6 blocks of at most 2 states)`.
 fn structure_line(st: &Structure) -> String {
-    let count = |k: &dyn Fn(&Block) -> bool| st.blocks.iter().filter(|b| k(b)).count();
-    let velocity = count(&|b| matches!(b.kind, BlockKind::Velocity { .. }));
+    let count = |k: &dyn Fn(&Factor) -> bool| st.factors.iter().filter(|b| k(b)).count();
+    let velocity = count(&|b| matches!(b.kind, FactorKind::Velocity { .. }));
     let full = count(&|b| {
         matches!(
             b.kind,
-            BlockKind::Component { .. } | BlockKind::States { .. }
+            FactorKind::Component { .. } | FactorKind::States { .. }
         )
     });
     let modes = st.mode_count();
-    let largest = st.blocks.iter().map(|b| b.dim()).max().unwrap_or(0);
+    let largest = st.factors.iter().map(|b| b.dim()).max().unwrap_or(0);
     let plural = |n: usize, w: &str| format!("{n} {w}{}", if n == 1 { "" } else { "s" });
     let mut parts = Vec::new();
     if modes > 0 {
@@ -259,12 +259,12 @@ fn structure_line(st: &Structure) -> String {
         format!(
             "{} -> {} (strongly connected sets of states)",
             plural(st.states(), "state"),
-            plural(st.blocks.len(), "block")
+            plural(st.factors.len(), "block")
         )
     };
     format!(
         "{head}  ({} of at most {})",
-        plural(st.blocks.len(), "block"),
+        plural(st.factors.len(), "block"),
         plural(largest, "state")
     )
 }
@@ -570,16 +570,16 @@ fn structure_json(st: &Structure, names: &[String]) -> Value {
         })
         .collect();
     let blocks: Vec<Value> = st
-        .blocks
+        .factors
         .iter()
         .map(|b| {
             let (kind, mu, pin, error) = match &b.kind {
-                BlockKind::Velocity { b } => ("velocity", None, Some(*b), None),
-                BlockKind::Mode { mu, b, error } => {
+                FactorKind::Velocity { b } => ("velocity", None, Some(*b), None),
+                FactorKind::Mode { mu, b, error } => {
                     ("mode", Some([mu.re, mu.im]), Some(*b), Some(*error))
                 }
-                BlockKind::Component { .. } => ("component", None, None, None),
-                BlockKind::States { .. } => ("states", None, None, None),
+                FactorKind::Component { .. } => ("component", None, None, None),
+                FactorKind::States { .. } => ("states", None, None, None),
             };
             let mut v = json!({
                 "index": b.index + 1,
@@ -596,7 +596,7 @@ fn structure_json(st: &Structure, names: &[String]) -> Value {
             if let Some(p) = pin {
                 v["pinning"] = json!(p);
             }
-            if let BlockKind::States { states } = &b.kind {
+            if let FactorKind::States { states } = &b.kind {
                 v["state_indices"] = json!(states.iter().map(|i| i + 1).collect::<Vec<_>>());
             }
             v
@@ -607,7 +607,7 @@ fn structure_json(st: &Structure, names: &[String]) -> Value {
         "ships": st.ships,
         "states": st.states(),
         "modes": st.mode_count(),
-        "largest_block": st.blocks.iter().map(|b| b.dim()).max().unwrap_or(0),
+        "largest_block": st.factors.iter().map(|b| b.dim()).max().unwrap_or(0),
         "components": components,
         "blocks": blocks,
     })

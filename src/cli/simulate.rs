@@ -11,11 +11,12 @@ use std::process::ExitCode;
 
 use super::error::{EXIT_INCONCLUSIVE, EXIT_NO, EXIT_OK};
 use super::CliError;
+use delaycert::format::short;
+use delaycert::model::scenario::{DelayProfileSpec, ModelKind, PROFILE_SYNTAX};
 use delaycert::model::topology::{load_with, LoadOptions};
 use delaycert::model::Plant;
-use delaycert::simulate::format::short;
+use delaycert::simulate::Verdict;
 use delaycert::simulate::{self, SimOutcome, SimSettings, Spacing, SystemRunOptions};
-use delaycert::simulate::{DelayProfileSpec, ModelKind, Verdict, PROFILE_SYNTAX};
 
 /// What `simulate` prints on stdout.
 #[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq, Default)]

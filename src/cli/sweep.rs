@@ -13,11 +13,12 @@ use super::args::LoadArgs;
 use super::error::{EXIT_INCONCLUSIVE, EXIT_NO, EXIT_OK};
 use super::plots::{check_outputs, plot_error, write_atomically, write_figure, Output};
 use super::{emit, note, CliError};
-use delaycert::criteria::search::SearchSettings;
+use delaycert::criteria::ksection::SearchSettings;
 use delaycert::criteria::{DelayClass, Registry, SdpOptions};
-use delaycert::pipeline::sweep::{self as job, Gain, Grid, Shard, SweepRequest, MARGIN_ONLY};
+use delaycert::pipeline::sweep::{self as job, Gain, Grid, Shard, SweepRequest};
 use delaycert::pipeline::{CertifyRequest, ProgressEvent};
 use delaycert::plot::gain_map::GainMap;
+use delaycert::report::sweep::MARGIN_ONLY;
 use delaycert::report::sweep::{Axis, Cell, SweepReport};
 use delaycert::report::{MarginValue, Verdict};
 

@@ -185,8 +185,8 @@ const LISTED_BLOCKS: usize = 12;
 
 /// One line per block (`block 5 (mode mu = 3 of component 3 {asv5, asv6}): P >= ...`): every
 /// block of a small certificate, the ones with the smallest margins of a large one.
-fn block_lines(s: &mut String, proofs: &[delaycert::verify::Proof], blocks: &[String]) {
-    let line = |s: &mut String, k: usize, p: &delaycert::verify::Proof| {
+fn block_lines(s: &mut String, proofs: &[delaycert::proof::Proof], blocks: &[String]) {
+    let line = |s: &mut String, k: usize, p: &delaycert::proof::Proof| {
         let bounds: Vec<String> = p
             .bounds
             .iter()

@@ -64,7 +64,7 @@
 //! constant delay in `[0, h]`: [`Coverage::ConstantInterval`]. For N = 0,
 //! `Phi_0(h) - Phi_0(0) = h^2 F_0^T R F_0 >= 0`, so `Phi_0(0) < 0` follows from `Phi_0(h) < 0`
 //! and is not proven separately. The same argument makes the set of certified delays an
-//! interval `(0, h*)`, as [`super::search`] assumes: unknowns that prove both ends at h prove
+//! interval `(0, h*)`, as [`super::ksection`] assumes: unknowns that prove both ends at h prove
 //! both ends at every smaller delay (convexity again, and the positivity argument above). The
 //! extra condition `Phi_N(0) < 0` costs reach only where the printed point criterion would
 //! certify a delay that the interval does not support (on the classic example: nothing, at
@@ -79,10 +79,8 @@
 use faer::Mat;
 
 use super::lkf::{self, Coef, Kind, Layout, Lmi, SdpSettings, Term, Theorem, Unknown};
-use super::{
-    BuildContext, Condition, Coverage, Criterion, CriterionError, ExactSystem, Registration, Sense,
-    ShapeError, SolveOutcome, Unknowns,
-};
+use super::{BuildContext, Coverage, Criterion, CriterionError, Registration, SolveOutcome};
+use crate::conditions::{Condition, ExactSystem, Sense, ShapeError, Unknowns};
 use crate::model::DelaySystem;
 
 /// The largest order accepted (`bessel-legendre:N`). The SDP of order N has `(N + 1) n` rows in

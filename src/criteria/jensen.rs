@@ -33,7 +33,7 @@
 //!
 //! **Interval and monotonicity.** The class already contains every constant delay in `[0, h]`.
 //! h enters `Phi` only through `h^2 F_0^T R F_0 >= 0`, so unknowns feasible at h are feasible
-//! at every smaller delay: the certified set is an interval, as [`super::search`] assumes.
+//! at every smaller delay: the certified set is an interval, as [`super::ksection`] assumes.
 //!
 //! **Exactness.** `1 - mu` is applied as `-Q + mu' Q` (two exact terms), with `mu'` the binary64
 //! just above the class's `mu`, so the decimal bound the user typed is covered whatever the
@@ -45,7 +45,8 @@ use faer::Mat;
 use super::bessel_legendre::{BesselLegendre, Family};
 use super::lkf::{Coef, Kind, Layout, Lmi, SdpSettings, Term, Theorem, Unknown};
 use super::tv::{class_argument, Functional, TimeVarying};
-use super::{BuildContext, Criterion, CriterionError, DelayClass, Registration, Sense};
+use super::{BuildContext, Criterion, CriterionError, DelayClass, Registration};
+use crate::conditions::Sense;
 
 /// How `--criterion jensen` is found.
 pub const REGISTRATION: Registration = Registration {

@@ -1,6 +1,6 @@
 //! Lyapunov-Krasovskii LMIs written once and read three ways: as an SDP for the solver, in
 //! floating point to re-check what the solver returns, and in exact dyadic arithmetic for
-//! [`crate::verify`].
+//! [`crate::proof`].
 //!
 //! Every criterion of this crate other than eq. 66 bounds the derivative of a functional by a
 //! quadratic form `xi^T Phi xi` in an augmented vector `xi = [w_0; w_1; ...; w_{k-1}]` of
@@ -15,8 +15,8 @@
 //! arithmetic, so their conversion to dyadic rationals is exact; the factors of a coefficient are
 //! multiplied exactly one by one ([`DyadicMatrix::scale`]). No term divides: a theorem whose
 //! matrix has a `1 / h` multiplies that whole matrix by h first and records `scale = h` (the
-//! proven margin is then `lambda_min / scale`, see [`crate::criteria::Condition`]). So the matrix
-//! [`exact_conditions`] hands to [`crate::verify`] is the theorem's matrix, to the last bit, for
+//! proven margin is then `lambda_min / scale`, see [`crate::conditions::Condition`]). So the matrix
+//! [`exact_conditions`] hands to [`crate::proof`] is the theorem's matrix, to the last bit, for
 //! the binary64 unknowns of the certificate.
 //!
 //! **Unknowns.** A [`Kind::Symmetric`] unknown is an SDP matrix variable. A [`Kind::General`]
@@ -31,7 +31,8 @@ use sdp::{
     StrictSettings, SymVar, Verbosity,
 };
 
-use super::{Condition, Sense, ShapeError, Solution, SolveOutcome, Unknowns};
+use super::{Solution, SolveOutcome};
+use crate::conditions::{Condition, ExactSystem, Sense, ShapeError, Unknowns};
 use crate::exact::dyadic::Dyadic;
 use crate::exact::DyadicMatrix;
 
@@ -565,10 +566,10 @@ fn lookup<T>(
 }
 
 /// E and F back as binary64 matrices, for building the structure matrices of a theorem from
-/// the exact system [`crate::verify`] hands to a criterion. The conversion is checked exactly
+/// the exact system [`crate::proof`] hands to a criterion. The conversion is checked exactly
 /// (converted back, the values must equal the exact ones), so a structure matrix built from the
 /// result holds the very numbers the certificate is about.
-pub fn binary64_system(sys: &super::ExactSystem) -> Result<(Mat<f64>, Mat<f64>), ShapeError> {
+pub fn binary64_system(sys: &ExactSystem) -> Result<(Mat<f64>, Mat<f64>), ShapeError> {
     let n = sys.n;
     let back = |m: &DyadicMatrix, name: &str| -> Result<Mat<f64>, ShapeError> {
         let f = Mat::from_fn(n, n, |i, j| m.get(i, j).to_f64_approx());
@@ -600,7 +601,7 @@ pub fn exact_conditions(th: &Theorem, unknowns: &Unknowns) -> Result<Vec<Conditi
 /// The conditions of the theorem `build(E, F)` for an exact system whose entries need not be
 /// binary64 numbers: a mode block at a point of its eigenvalue disk (`-eta2 (mu + b)` is a
 /// product of binary64 numbers, exact as a dyadic rational but not as a binary64,
-/// [`crate::verify::mode`]). A binary64 system goes the direct way ([`exact_conditions`]).
+/// [`crate::proof::mode_disk`]). A binary64 system goes the direct way ([`exact_conditions`]).
 ///
 /// Otherwise the theorem is built once with every entry of E and F replaced by a distinct
 /// **marker** (a binary64 value near 2^900 that no delay, rate or small integer equals), and
@@ -610,7 +611,7 @@ pub fn exact_conditions(th: &Theorem, unknowns: &Unknowns) -> Result<Vec<Conditi
 /// arithmetic would no longer equal a marker, and is refused, as is a marker value among the
 /// theorem's scalars. The unknowns, factors and scales do not depend on E and F.
 pub fn exact_conditions_of(
-    sys: &super::ExactSystem,
+    sys: &ExactSystem,
     build: &dyn Fn(&Mat<f64>, &Mat<f64>) -> Theorem,
     unknowns: &Unknowns,
 ) -> Result<Vec<Condition>, ShapeError> {
@@ -773,7 +774,7 @@ mod tests {
         let a01 = d(0.1).mul(&d(0.3));
         let a_exact = DyadicMatrix::from_dyadics(2, 2, &[d(-1.0), a01, d(0.0), d(-2.0)]);
         let b_exact = dyadic(&mat![[0.1, 0.0], [0.3, 0.2]]);
-        let sys = super::super::ExactSystem {
+        let sys = ExactSystem {
             n: 2,
             e: a_exact.clone(),
             f: b_exact.clone(),

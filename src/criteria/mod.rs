@@ -8,7 +8,7 @@
 //!
 //! - its **SDP** at a delay h ([`Criterion::solve`]): find the unknowns numerically;
 //! - its **exact conditions** ([`Criterion::conditions`]): the symmetric matrices, formed exactly
-//!   from E, F, h and the unknowns, that must be positive definite; [`crate::verify`] proves them
+//!   from E, F, h and the unknowns, that must be positive definite; [`crate::proof`] proves them
 //!   in big-integer arithmetic, so a solver status is never trusted;
 //! - its **coverage** ([`Coverage`]): which delays a proven certificate at h covers;
 //! - its **citation** and its settings, written into every report.
@@ -18,30 +18,30 @@
 //! user-facing `SupportedConeT` apart from the internal dispatch over the `Cone` trait).
 //!
 //! - [`eq66`]: the paper's Lyapunov-Krasovskii LMI (Tao et al. 2025, eq. 66).
-//! - [`search`]: k-section for the largest certified delay (feasibility is monotone in h for a
+//! - [`ksection`]: k-section for the largest certified delay (feasibility is monotone in h for a
 //!   criterion whose coverage is an interval, docs/math.md section 4).
-//! - [`certify`]: the search driven by a criterion, every candidate proven exactly;
-//! - [`blocks`]: the same over the diagonal blocks of a decomposed system, bisecting only the
+//! - [`proven_search`]: the search driven by a criterion, every candidate proven exactly;
+//! - [`block_search`]: the same over the diagonal blocks of a decomposed system, bisecting only the
 //!   blocks that bind.
 
 pub mod bessel_legendre;
-pub mod blocks;
-pub mod certify;
+pub mod block_search;
 pub mod eq66;
 pub mod jensen;
+pub mod ksection;
 pub mod lkf;
-pub mod search;
+pub mod proven_search;
 pub mod tv;
 pub mod wirtinger;
 
-use std::collections::BTreeMap;
 use std::fmt;
 
-use faer::Mat;
 use serde::{Deserialize, Serialize};
 
-use crate::exact::DyadicMatrix;
+use crate::conditions::{Condition, ExactSystem, ShapeError, Unknowns};
 use crate::model::DelaySystem;
+use crate::proof::mode_disk::{prove_mode_disk, ModeDisk};
+use crate::proof::{prove_conditions, ProofOutcome, VerifyError};
 
 /// The delays a user needs covered (`--delay-class`), docs/math.md section 4b.
 #[derive(Clone, Copy, Debug, PartialEq, Default)]
@@ -150,10 +150,6 @@ impl Coverage {
     }
 }
 
-/// The unknown matrices of a certificate, by the names the criterion's theorem uses
-/// (`P`, `Q`, `R` for eq. 66).
-pub type Unknowns = BTreeMap<String, Mat<f64>>;
-
 /// A candidate certificate returned by a criterion's SDP: the solver's claim, not yet a proof.
 #[derive(Clone, Debug)]
 pub struct Solution {
@@ -190,75 +186,6 @@ pub enum SolveOutcome {
     },
 }
 
-/// Which side of zero a condition's matrix must be on.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Sense {
-    /// The original matrix is positive definite: `matrix = scale * original`.
-    PositiveDefinite,
-    /// The original matrix is negative definite: `matrix = -scale * original`.
-    NegativeDefinite,
-}
-
-/// One exact condition of a certificate: `matrix` must be proven positive definite.
-///
-/// `matrix` is `scale` times the theorem's matrix (or minus it, for a negative-definiteness
-/// condition): scaling by a positive dyadic keeps every entry exact where the theorem divides by
-/// the delay (eq. 66's `-R / tau`). The proven margin of the condition is
-/// `lambda_min(matrix) / scale`.
-#[derive(Clone, Debug)]
-pub struct Condition {
-    /// The theorem's name of the matrix (`P`, `M(tau = 0.9)`).
-    pub name: String,
-    /// Positive or negative definiteness of the theorem's matrix.
-    pub sense: Sense,
-    /// The exact symmetric matrix to prove positive definite.
-    pub matrix: DyadicMatrix,
-    /// The positive scale (binary64, exact) between `matrix` and the theorem's matrix.
-    pub scale: f64,
-    /// For messages: the theorem's matrix is made of blocks of this size (eq. 66: N).
-    pub block: Option<usize>,
-}
-
-/// The system a certificate is proven for, converted exactly from binary64.
-#[derive(Clone, Debug)]
-pub struct ExactSystem {
-    /// State dimension N.
-    pub n: usize,
-    /// E, exact.
-    pub e: DyadicMatrix,
-    /// F, exact.
-    pub f: DyadicMatrix,
-}
-
-impl ExactSystem {
-    /// The exact values of a binary64 system.
-    pub fn from_system(sys: &DelaySystem) -> ExactSystem {
-        let n = sys.dim();
-        let flat = |m: &Mat<f64>| (0..n * n).map(|k| m[(k / n, k % n)]).collect::<Vec<_>>();
-        ExactSystem {
-            n,
-            e: DyadicMatrix::from_f64(n, n, &flat(&sys.e)),
-            f: DyadicMatrix::from_f64(n, n, &flat(&sys.f)),
-        }
-    }
-}
-
-/// A certificate's unknowns do not fit the criterion (a malformed certificate, not a failed
-/// proof).
-#[derive(Clone, Debug, PartialEq)]
-pub struct ShapeError {
-    /// The unknown (`P`) or `unknowns` itself.
-    pub field: String,
-    /// What is wrong.
-    pub message: String,
-}
-
-impl fmt::Display for ShapeError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(f, "{}: {}", self.field, self.message)
-    }
-}
-
 /// A stability theorem with its SDP, its exact conditions, its coverage and its citation.
 ///
 /// Implementations must be deterministic: the same system, delay and attempt give the same
@@ -288,6 +215,33 @@ pub trait Criterion: Send + Sync {
     ) -> Result<Vec<Condition>, ShapeError>;
     /// The settings it runs with, for the report.
     fn settings(&self) -> serde_json::Value;
+
+    /// Proves the certificate `unknowns` for `sys` at `delay` in exact arithmetic
+    /// ([`crate::proof::prove_conditions`] on [`Criterion::conditions`]).
+    fn prove(
+        &self,
+        sys: &DelaySystem,
+        delay: f64,
+        unknowns: &Unknowns,
+    ) -> Result<ProofOutcome, VerifyError> {
+        prove_conditions(&|x| self.conditions(x, delay, unknowns), sys, delay)
+    }
+
+    /// Proves the certificate `unknowns` for the mode block of every eigenvalue in `disk`
+    /// ([`crate::proof::mode_disk`]).
+    fn prove_mode_disk(
+        &self,
+        disk: &ModeDisk,
+        delay: f64,
+        unknowns: &Unknowns,
+    ) -> Result<ProofOutcome, VerifyError> {
+        prove_mode_disk(
+            &|x| self.conditions(x, delay, unknowns),
+            &self.spec(),
+            disk,
+            delay,
+        )
+    }
 }
 
 /// Solver options shared by the SDP-based criteria (each criterion documents its defaults).
@@ -425,6 +379,9 @@ impl fmt::Debug for Registry {
             .finish()
     }
 }
+
+#[cfg(test)]
+mod mode_disk_tests;
 
 #[cfg(test)]
 mod tests {

@@ -40,7 +40,7 @@
 //! `P' = D P D` with `D = diag(I, (h / h') I)`. At the vertices `D G'(0) = D [e_0; h' e_4] =
 //! G(0)` and `D G'(h') = G(h)`, so `He(G'^T P' H)` is the same matrix; `h'^2 F_0^T R F_0 <= h^2
 //! F_0^T R F_0`; every other term and condition is independent of h; and `P' > 0`. So the
-//! certified set is an interval `(0, h*)`, as [`super::search`] assumes.
+//! certified set is an interval `(0, h*)`, as [`super::ksection`] assumes.
 //!
 //! **Exactness.** Coefficients are copies of h, of entries of E and F, of small integers, and
 //! `mu'` (the binary64 just above mu, as in [`super::jensen`]); `1 - mu` is `-Q + mu' Q`.
@@ -50,7 +50,8 @@ use faer::Mat;
 use super::bessel_legendre::{BesselLegendre, Family};
 use super::lkf::{self, Coef, Kind, Layout, Lmi, SdpSettings, Term, Theorem, Unknown};
 use super::tv::{class_argument, Functional, TimeVarying};
-use super::{BuildContext, Criterion, CriterionError, DelayClass, Registration, Sense};
+use super::{BuildContext, Criterion, CriterionError, DelayClass, Registration};
+use crate::conditions::Sense;
 
 /// How `--criterion wirtinger` is found.
 pub const REGISTRATION: Registration = Registration {

@@ -23,12 +23,10 @@ pub mod json;
 pub mod limits;
 pub mod scenario;
 pub mod sections;
-pub mod summary;
 pub mod topology;
 
 pub use error::ModelError;
 pub use scenario::Scenario;
-pub use summary::system_summary;
 
 use faer::Mat;
 

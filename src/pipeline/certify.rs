@@ -13,11 +13,11 @@ use std::time::{Duration, Instant};
 use super::decomposed::{self, Planned};
 use super::ladder::{self, Ladder};
 use super::{load, LoadRequest, Loaded, PipelineError, Progress, ProgressEvent};
-use crate::criteria::blocks::{
+use crate::criteria::block_search::{
     certify_blocks, certify_blocks_from, likely_binding, BlocksCertification,
 };
-use crate::criteria::certify::{probe_as, KnownBound, Stop};
-use crate::criteria::search::{ProbeResult, SearchSettings};
+use crate::criteria::ksection::{ProbeResult, SearchSettings};
+use crate::criteria::proven_search::{probe_as, KnownBound, Stop};
 use crate::criteria::{BuildContext, Coverage, CriterionError, DelayClass, Registry, SdpOptions};
 use crate::model::{DelaySystem, Formulation, Plant};
 use crate::report::{

@@ -6,15 +6,15 @@
 //! A block's exact margin is the smallest of the margins of the exact split's blocks it stands
 //! for (the characteristic function of the fleet factorises over them, docs/math.md section 5),
 //! so the search of every block is bracketed by its own margin, and the block with the smallest
-//! margin is the one bisected first ([`crate::criteria::blocks`]).
+//! margin is the one bisected first ([`crate::criteria::block_search`]).
 
-use crate::criteria::blocks::Block;
-use crate::criteria::certify::{KnownBound, Target};
+use crate::criteria::block_search::BlockTask;
+use crate::criteria::proven_search::{KnownBound, Target};
 use crate::model::{Fleet, Plant};
+use crate::proof::mode_disk::ModeDisk;
 use crate::report::{self, ComponentInfo, DecompositionInfo};
 use crate::spectral::{DelayMargin, MarginAnalysis};
-use crate::structure::{BlockKind, CertBlock, Decomposition, Part, Structure};
-use crate::verify::mode::ModeDisk;
+use crate::structure::{Block, Decomposition, FactorKind, Part, Structure};
 
 /// Ships named in a description before the list is shortened.
 const NAMED_SHIPS: usize = 4;
@@ -52,7 +52,7 @@ pub fn plan(
 
 /// The smallest exact margin of the exact blocks `b` stands for (None when it stands for none,
 /// or the analysis has no per-block margins).
-fn block_bound(b: &CertBlock, a: &MarginAnalysis) -> Option<KnownBound> {
+fn block_bound(b: &Block, a: &MarginAnalysis) -> Option<KnownBound> {
     let margins = b
         .covers
         .iter()
@@ -75,7 +75,7 @@ fn block_bound(b: &CertBlock, a: &MarginAnalysis) -> Option<KnownBound> {
     )
 }
 
-fn target(b: &CertBlock, plant: &Plant) -> Target {
+fn target(b: &Block, plant: &Plant) -> Target {
     match (&b.part, plant) {
         (Part::Mode { b: pin, disk, .. }, Plant::Fleet(f)) => Target::Mode(ModeDisk {
             eta1: f.eta1,
@@ -89,13 +89,16 @@ fn target(b: &CertBlock, plant: &Plant) -> Target {
     }
 }
 
-/// The blocks for [`crate::criteria::blocks::certify_blocks`].
-pub fn search_blocks<'a>(decomposition: &'a Decomposition, planned: &[Planned]) -> Vec<Block<'a>> {
+/// The blocks for [`crate::criteria::block_search::certify_blocks`].
+pub fn search_blocks<'a>(
+    decomposition: &'a Decomposition,
+    planned: &[Planned],
+) -> Vec<BlockTask<'a>> {
     decomposition
         .blocks
         .iter()
         .zip(planned)
-        .map(|(b, p)| Block {
+        .map(|(b, p)| BlockTask {
             system: &b.system,
             bound: p.bound,
             target: p.target,
@@ -157,7 +160,7 @@ fn short(x: f64) -> String {
 }
 
 /// A block in words: "mode mu = 3 of component {asv5, asv6}".
-pub fn describe(b: &CertBlock, st: &Structure, plant: &Plant) -> String {
+pub fn describe(b: &Block, st: &Structure, plant: &Plant) -> String {
     let fleet = match plant {
         Plant::Fleet(f) => Some(f),
         Plant::General(_) => None,
@@ -211,7 +214,7 @@ pub fn describe(b: &CertBlock, st: &Structure, plant: &Plant) -> String {
 
 /// "6 ships -> 4 components -> 5 modes" (plus whole components, with their states).
 pub fn summary_line(d: &Decomposition, st: &Structure) -> String {
-    let whole: Vec<&CertBlock> = d
+    let whole: Vec<&Block> = d
         .blocks
         .iter()
         .filter(|b| matches!(b.part, Part::Component { .. }))
@@ -223,9 +226,9 @@ pub fn summary_line(d: &Decomposition, st: &Structure) -> String {
         .iter()
         .filter(|b| matches!(b.part, Part::Mode { .. }))
         .flat_map(|b| b.covers.iter())
-        .filter_map(|&k| st.blocks.get(k))
+        .filter_map(|&k| st.factors.get(k))
         .map(|e| match e.kind {
-            BlockKind::Mode { mu, .. } => e.multiplicity * if mu.im == 0.0 { 1 } else { 2 },
+            FactorKind::Mode { mu, .. } => e.multiplicity * if mu.im == 0.0 { 1 } else { 2 },
             _ => 0,
         })
         .sum();

@@ -14,7 +14,7 @@
 //! the exact margin is unknown or infinite there is no goal, every rung is searched as usual and
 //! the ladder stops at the first rung that proves `--max-delay`.
 //!
-//! Every certificate is proven in exact arithmetic ([`crate::criteria::certify::probe`]), so the
+//! Every certificate is proven in exact arithmetic ([`crate::criteria::proven_search::probe`]), so the
 //! ladder can only choose among proofs. The budget is checked before each solve; a solve that
 //! has started runs to its end, so the ladder can overrun the budget by one solve. A report made
 //! with a budget depends on the machine's speed (a slower machine may stop lower); everything
@@ -25,11 +25,11 @@ use std::sync::Mutex;
 use std::time::{Duration, Instant};
 
 use crate::criteria::bessel_legendre::MAX_ORDER;
-use crate::criteria::certify::{
-    probe, Certification, KnownBound, Probe, ProvenCertificate, Rejection,
-};
-use crate::criteria::search::{
+use crate::criteria::ksection::{
     largest_certified_delay, ProbeResult, SearchOutcome, SearchSettings,
+};
+use crate::criteria::proven_search::{
+    probe, Certification, KnownBound, Probe, ProvenCertificate, Rejection,
 };
 use crate::criteria::{BuildContext, Coverage, Criterion, CriterionError, DelayClass, Registry};
 use crate::model::DelaySystem;
@@ -191,7 +191,7 @@ pub struct Climb {
     pub certification: Certification,
 }
 
-/// One solve-and-prove of a criterion at a delay: [`crate::criteria::certify::probe`] on one
+/// One solve-and-prove of a criterion at a delay: [`crate::criteria::proven_search::probe`] on one
 /// system, or, for a decomposed fleet, on every block at once (a caller's closure).
 pub type Prober<'a> = &'a (dyn Fn(&dyn Criterion, f64) -> Probe + Sync);
 

@@ -26,9 +26,9 @@ pub mod verify;
 use std::fmt;
 
 use crate::model::ModelError;
+use crate::proof::VerifyError;
 use crate::simulate::SimError;
 use crate::spectral::SpectralError;
-use crate::verify::VerifyError;
 
 pub use certify::{certify, CertifyRequest, CertifyRun};
 pub use load::{load, GainOverrides, LoadRequest, Loaded, PinningOverride};

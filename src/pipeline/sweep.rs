@@ -30,15 +30,13 @@ use super::{
 };
 use crate::criteria::{BuildContext, Registry};
 use crate::model::{DelaySystem, Plant, Topology};
+use crate::report::sweep::MARGIN_ONLY;
 use crate::report::sweep::{
     Axis, Best, BestBy, Cell, FileGains, GridInfo, Refined, ShardInfo, Spacing, SweepReport,
     SweepSettings, SweepSummary, SWEEP_SCHEMA,
 };
 use crate::report::{InputInfo, MarginValue, ToolInfo, Verdict};
 use crate::spectral::{self, DelayMargin, MarginAnalysis, MarginSettings, SpectralError};
-
-/// The `--criterion` value that computes only the exact margin of every cell.
-pub const MARGIN_ONLY: &str = "none";
 
 /// Grids larger than this need `force` (`--force`).
 pub const MAX_CELLS_UNFORCED: u64 = 1_000_000;

@@ -13,8 +13,7 @@ use plotters::prelude::*;
 
 use super::contour::segments;
 use super::{draw_err, ensure_font, short, viridis, PlotError, Px};
-use crate::pipeline::sweep::MARGIN_ONLY;
-use crate::report::sweep::{Spacing, SweepReport};
+use crate::report::sweep::{Spacing, SweepReport, MARGIN_ONLY};
 use crate::report::MarginValue;
 
 /// A value to colour.

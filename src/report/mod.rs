@@ -11,35 +11,18 @@ use std::fmt;
 
 use serde::{Deserialize, Deserializer, Serialize, Serializer};
 
-use crate::criteria::search::SearchSettings;
+use crate::criteria::ksection::SearchSettings;
 use crate::criteria::{Coverage, DelayClass};
 use crate::model::Formulation;
 use crate::structure::DecomposeMode;
+
+pub use crate::spectral::summary::SystemSummary;
 
 /// Schema tag of the report this version writes.
 pub const REPORT_SCHEMA: &str = "delaycert.report/2";
 
 /// A dense matrix as rows of numbers (JSON `[[...], ...]`).
 pub type Rows = Vec<Vec<f64>>;
-
-/// The `system` object: what was certified (shared by `inspect --format json` and the report).
-#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
-#[serde(deny_unknown_fields)]
-pub struct SystemSummary {
-    /// Number of ships (0 for a general `system: {E, F}` file).
-    pub ships: usize,
-    /// State dimension N of E and F.
-    pub state_dim: usize,
-    /// The coordinates of E and F.
-    pub formulation: Formulation,
-    /// Eigenvalues of the Laplacian as `[re, im]` pairs, sorted by real part then imaginary part
-    /// (empty for a general system).
-    pub laplacian_eigenvalues: Vec<[f64; 2]>,
-    /// Whether `E + F` is Hurwitz (stable at tau = 0).
-    pub delay_free_stable: bool,
-    /// Largest real part of the eigenvalues of `E + F`.
-    pub spectral_abscissa: f64,
-}
 
 /// The tool that wrote a report.
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]

@@ -8,12 +8,16 @@
 use serde::{Deserialize, Serialize};
 
 use super::{InputInfo, MarginValue, ToolInfo, Verdict};
-use crate::criteria::search::SearchSettings;
+use crate::criteria::ksection::SearchSettings;
 use crate::criteria::DelayClass;
 use crate::model::Formulation;
 
 /// Schema tag of the gain map this version writes.
 pub const SWEEP_SCHEMA: &str = "delaycert.sweep/1";
+
+/// The `--criterion` value (and `settings.criterion` in the map) that computes only the exact
+/// margin of every cell.
+pub const MARGIN_ONLY: &str = "none";
 
 /// How the values of an axis are spaced.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]

@@ -13,7 +13,7 @@
 
 use super::dde::{History, Loc};
 use super::profiles::LinkProfile;
-use super::reference::Reference;
+use crate::model::scenario::reference::Reference;
 
 /// One directed link: ship `to` receives the position of ship `from`.
 #[derive(Clone, Debug)]

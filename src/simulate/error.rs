@@ -6,7 +6,7 @@
 
 use std::fmt;
 
-use super::format::short;
+use crate::format::short;
 
 /// Where a rejected value came from.
 #[derive(Clone, Debug, PartialEq)]

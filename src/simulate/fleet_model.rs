@@ -5,26 +5,7 @@
 //! system) and the unicycle ship of paper eqs. 30, 33, 48-51 ([`super::ship`], docs/math.md section 8).
 
 use super::dde::DdeSystem;
-
-/// Which fleet model `simulate` integrates.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
-pub enum ModelKind {
-    /// Double integrator per axis (docs/math.md section 1): exactly the certified system.
-    #[default]
-    Linear,
-    /// Unicycle with first-order speed and heading responses (eqs. 30, 33, 48-51).
-    Ship,
-}
-
-impl ModelKind {
-    /// Name used in files and output.
-    pub fn as_str(self) -> &'static str {
-        match self {
-            ModelKind::Linear => "linear",
-            ModelKind::Ship => "ship",
-        }
-    }
-}
+use crate::model::scenario::ModelKind;
 
 /// Where a ship starts: position, speed over ground and heading at `t = 0`. Before `t = 0`
 /// every ship is taken to have moved at this constant velocity (the history the delayed

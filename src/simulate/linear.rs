@@ -5,7 +5,8 @@
 
 use super::coupling::Coupling;
 use super::dde::{DdeSystem, History};
-use super::fleet_model::{FleetModel, ModelKind, ShipStart};
+use super::fleet_model::{FleetModel, ShipStart};
+use crate::model::scenario::ModelKind;
 
 /// States per ship: `x, y, vx, vy`.
 const PER_SHIP: usize = 4;

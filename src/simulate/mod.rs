@@ -15,32 +15,24 @@
 
 pub mod coupling;
 pub mod dde;
-pub mod delay_profile;
 pub mod error;
 pub mod fleet;
 pub mod fleet_model;
-pub mod format;
 pub mod linear;
 pub mod metrics;
 pub mod outcome;
 pub mod output;
 pub mod plot;
 pub mod profiles;
-pub mod reference;
-pub mod scenario;
 pub mod settings;
 pub mod ship;
 pub mod system;
 pub mod verdict;
 
-pub use delay_profile::{DelayProfileSpec, PROFILE_SYNTAX};
 pub use error::{Quantity, Setting, SimError};
 pub use fleet::{rightmost_root, simulate_fleet};
-pub use fleet_model::{FleetModel, ModelKind, ShipStart};
+pub use fleet_model::{FleetModel, ShipStart};
 pub use outcome::{Series, ShipSummary, SimOutcome};
-pub use reference::{Reference, ReferenceKind};
-pub use scenario::{InitialState, LinkDelay, Scenario, ScenarioError, ShipRef};
 pub use settings::{SimSettings, Spacing};
-pub use ship::ShipParams;
 pub use system::{simulate_system, SystemRun, SystemRunOptions};
 pub use verdict::{RootInfo, Verdict};

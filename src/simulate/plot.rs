@@ -9,8 +9,8 @@
 //! index, at most 40 per axis, so no coordinate can stall the axis loop; each line
 //! is thinned to at most 5000 points.
 
-use super::format::short;
 use super::outcome::Series;
+use crate::format::short;
 use std::fmt::Write;
 
 /// One colour per ship (Tableau 10), cycled beyond ten ships.

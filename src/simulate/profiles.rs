@@ -9,7 +9,7 @@
 //! Each profile also says where the integrator must land ([`Grid`]) and how far back it reads,
 //! so that the history can be pruned and the step count known before a run starts.
 
-use super::delay_profile::DelayProfileSpec;
+use crate::model::scenario::delay_profile::DelayProfileSpec;
 
 /// SplitMix64 output function applied to one 64-bit word.
 pub fn splitmix64(mut z: u64) -> u64 {

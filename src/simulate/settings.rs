@@ -2,8 +2,8 @@
 //! the command-line overrides) and the paper-style raw spacings ([`Spacing`], the `K^x, K^y`
 //! matrices of desired `p_i - p_j`, docs/math.md section 9).
 
-use super::delay_profile::DelayProfileSpec;
-use super::fleet_model::ModelKind;
+use crate::model::scenario::delay_profile::DelayProfileSpec;
+use crate::model::scenario::ModelKind;
 
 /// Desired spacings `d_ij` (desired `p_i - p_j`) given directly, as the paper's `K^x, K^y`
 /// matrices; used instead of offsets so that inconsistent spacings act on the controller as

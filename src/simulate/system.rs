@@ -20,10 +20,10 @@
 
 use super::dde::{self, DdeSystem, Flow, History, InitialHistory, StepControl};
 use super::error::{Quantity, Setting, SimError};
-use super::format::short;
 use super::metrics::envelope_rate;
 use super::profiles::unit;
 use super::verdict::Verdict;
+use crate::format::short;
 use crate::model::DelaySystem;
 
 /// Work cap of one run: integration steps times (states + nonzeros of E and F).

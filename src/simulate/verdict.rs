@@ -21,8 +21,8 @@
 //! rate of `log e = a + sigma t + p log t` clearly positive, and is confirmed by a run at half
 //! the step (the caller's job).
 
-use super::format::short;
 use super::metrics::{envelope_power_fit, envelope_rate, Trace};
+use crate::format::short;
 
 /// What a run says about the formation.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]

@@ -23,7 +23,7 @@ use super::roots;
 use super::stability::{self, BlockStability, DelayFreeStability};
 use super::SpectralError;
 use crate::model::DelaySystem;
-use crate::structure::{Block, BlockKind, Structure};
+use crate::structure::{Factor, FactorKind, Structure};
 
 /// What the blocks say together.
 #[derive(Clone, Debug)]
@@ -47,17 +47,17 @@ pub(crate) struct Combined {
 /// One block's roots at `tau = 0` and crossing frequencies (multiplicities include the
 /// block's).
 fn block_spectrum(
-    block: &Block,
+    block: &Factor,
     decision: &BlockStability,
     eta1: f64,
     eta2: f64,
     settings: &MarginSettings,
-    describe: &dyn Fn(&Block) -> String,
+    describe: &dyn Fn(&Factor) -> String,
 ) -> Result<(Vec<C64>, Vec<CrossingFrequency>), SpectralError> {
     let m = block.multiplicity;
     let (roots0, mut freqs) = match block.kind {
-        BlockKind::Velocity { b } => (vec![C64::new(-eta2 * b, 0.0)], Vec::new()),
-        BlockKind::Mode { mu, b, .. } => {
+        FactorKind::Velocity { b } => (vec![C64::new(-eta2 * b, 0.0)], Vec::new()),
+        FactorKind::Mode { mu, b, .. } => {
             let mode = ConsensusMode::new(mu, b, eta1, eta2);
             let mut r = mode.roots_at_zero().to_vec();
             let mut f = if block.translation_root || decision.zero_root {
@@ -73,7 +73,7 @@ fn block_spectrum(
             }
             (r, f)
         }
-        BlockKind::Component { .. } | BlockKind::States { .. } => {
+        FactorKind::Component { .. } | FactorKind::States { .. } => {
             let n = block.dim();
             let sys = &block.system;
             let no_crossings = block.translation_root || decision.zero_root;
@@ -257,7 +257,7 @@ pub(crate) fn analyse(
     settings: &MarginSettings,
 ) -> Result<Combined, SpectralError> {
     let decisions: Vec<BlockStability> = st
-        .blocks
+        .factors
         .iter()
         .map(|b| stability::block_stability(b, eta1, eta2))
         .collect();
@@ -265,12 +265,12 @@ pub(crate) fn analyse(
     if let DelayFreeStability::Inconclusive { reason } = &delay_free {
         return Err(SpectralError::DelayFreeInconclusive(reason.clone()));
     }
-    let describe = |b: &Block| stability::describe_block(st, b, names);
+    let describe = |b: &Factor| stability::describe_block(st, b, names);
     let mut notes = Vec::new();
     let mut abscissa = f64::NEG_INFINITY;
     let mut rhp0: usize = 0;
     let mut tagged: Vec<(CrossingFrequency, usize)> = Vec::new();
-    for (b, d) in st.blocks.iter().zip(&decisions) {
+    for (b, d) in st.factors.iter().zip(&decisions) {
         let (roots0, freqs) = block_spectrum(b, d, eta1, eta2, settings, &describe)?;
         abscissa = roots0.iter().map(|z| z.re).fold(abscissa, f64::max);
         let count = match d.rhp {
@@ -329,7 +329,7 @@ pub(crate) fn analyse(
                 limiting = Some(*k);
                 if settings.confirm {
                     confirmation = confirm_block(
-                        &st.blocks[*k].system,
+                        &st.factors[*k].system,
                         tau,
                         f.omega,
                         settings.confirm_offset,

@@ -20,7 +20,7 @@ use super::crossing::{Crossing, CrossingFrequency, DelayMargin};
 use super::stability::DelayFreeStability;
 use super::SpectralError;
 use crate::model::{DelaySystem, Fleet, Formulation, Plant};
-use crate::structure::{Block, BlockKind, Structure};
+use crate::structure::{Factor, FactorKind, Structure};
 
 /// Settings of the delay-margin computation.
 #[derive(Clone, Debug)]
@@ -177,7 +177,7 @@ fn finish(
 ) -> MarginAnalysis {
     let limiting_block = c
         .limiting
-        .map(|k| super::stability::describe_block(st, &st.blocks[k], names));
+        .map(|k| super::stability::describe_block(st, &st.factors[k], names));
     MarginAnalysis {
         delay_margin: c.delay_margin,
         crossing_frequency: c.crossing_frequency,
@@ -191,7 +191,7 @@ fn finish(
         method,
         method_reason,
         limiting_block,
-        blocks: st.blocks.len(),
+        blocks: st.factors.len(),
         limiting_index: c.limiting,
         block_margins: c.block_margins,
         states: st.states(),
@@ -209,16 +209,16 @@ fn plural(n: usize, word: &str) -> String {
 /// Which method the split calls for, and why (one line).
 fn method_for_fleet(st: &Structure) -> (MarginMethod, String) {
     let comps = st.components.len();
-    let unequal: Vec<&Block> = st
-        .blocks
+    let unequal: Vec<&Factor> = st
+        .factors
         .iter()
-        .filter(|b| matches!(b.kind, BlockKind::Component { .. }))
+        .filter(|b| matches!(b.kind, FactorKind::Component { .. }))
         .collect();
     let modes = st.mode_count();
     let mode_blocks = st
-        .blocks
+        .factors
         .iter()
-        .filter(|b| matches!(b.kind, BlockKind::Mode { .. }))
+        .filter(|b| matches!(b.kind, FactorKind::Mode { .. }))
         .count();
     if unequal.is_empty() {
         let reason = if comps == 1 {
@@ -261,16 +261,16 @@ fn method_for_fleet(st: &Structure) -> (MarginMethod, String) {
 }
 
 fn method_for_system(st: &Structure) -> (MarginMethod, String) {
-    let sizes: Vec<String> = st.blocks.iter().map(|b| b.dim().to_string()).collect();
-    let reason = if st.blocks.len() == 1 {
+    let sizes: Vec<String> = st.factors.iter().map(|b| b.dim().to_string()).collect();
+    let reason = if st.factors.len() == 1 {
         format!(
             "a general system {{E, F}} of {} states, strongly connected: the Kronecker method",
-            st.blocks[0].dim()
+            st.factors[0].dim()
         )
     } else {
         format!(
             "a general system {{E, F}}: an exact permutation splits it into {} strongly connected blocks ({} states), each by the Kronecker method",
-            st.blocks.len(),
+            st.factors.len(),
             sizes.join(", ")
         )
     };
@@ -387,11 +387,11 @@ pub fn delay_margin(
         formulation: Formulation::General,
         ships: 0,
         components: Vec::new(),
-        blocks: vec![Block {
+        factors: vec![Factor {
             index: 0,
             component: 0,
             ships: std::sync::Arc::from(Vec::new()),
-            kind: BlockKind::States {
+            kind: FactorKind::States {
                 states: (0..n).collect(),
             },
             multiplicity: 1,

@@ -34,8 +34,8 @@ use super::lyapunov::{self, LyapunovProof};
 use super::mode::short_c;
 use crate::exact::DyadicMatrix;
 use crate::model::DelaySystem;
-use crate::structure::blocks::mode_system;
-use crate::structure::{Block, BlockKind, Structure};
+use crate::structure::factors::mode_system;
+use crate::structure::{Factor, FactorKind, Structure};
 
 /// Largest block decided by the exact characteristic polynomial.
 pub const EXACT_MAX_DIM: usize = 8;
@@ -151,7 +151,7 @@ fn exact_test(sys: &DelaySystem) -> Option<hurwitz::HurwitzTest> {
 
 /// The decision for one block of a fleet with gains `eta1`, `eta2` (unused for a general
 /// system's blocks).
-pub fn block_stability(block: &Block, eta1: f64, eta2: f64) -> BlockStability {
+pub fn block_stability(block: &Factor, eta1: f64, eta2: f64) -> BlockStability {
     if block.translation_root {
         return BlockStability {
             zero_root: true,
@@ -185,7 +185,7 @@ pub fn block_stability(block: &Block, eta1: f64, eta2: f64) -> BlockStability {
             zero_root: t.zero_root,
             rhp: t.rhp,
         };
-        if let BlockKind::Mode { mu, b, error } = block.kind {
+        if let FactorKind::Mode { mu, b, error } = block.kind {
             if error > 0.0 && !robust(mu, b, error, eta1, eta2, t.stable) {
                 out.verdict = Verdict::Inconclusive;
                 out.how = format!(
@@ -195,7 +195,7 @@ pub fn block_stability(block: &Block, eta1: f64, eta2: f64) -> BlockStability {
         }
         return out;
     }
-    if let BlockKind::Component { symmetric: true } = block.kind {
+    if let FactorKind::Component { symmetric: true } = block.kind {
         return BlockStability::new(
             Verdict::Stable,
             "damping theorem: symmetric L_CC, C = eta2 (L_CC + B_C) > 0, K = eta1 L_CC >= 0",
@@ -270,19 +270,19 @@ fn robust(
 }
 
 /// What a block is, for messages: `mode mu = 1.5 of component 3 (ship usv5)`.
-pub fn describe_block(st: &Structure, block: &Block, names: &[String]) -> String {
+pub fn describe_block(st: &Structure, block: &Factor, names: &[String]) -> String {
     let comp = if st.components.is_empty() {
         format!("block {} of the general system", block.index + 1)
     } else {
         st.describe_component(block.component, names)
     };
     match &block.kind {
-        BlockKind::Velocity { b } => {
+        FactorKind::Velocity { b } => {
             format!("the consensus velocity q' = -eta2 {b} q of {comp}")
         }
-        BlockKind::Mode { mu, .. } => format!("mode mu = {} of {comp}", short_c(*mu)),
-        BlockKind::Component { .. } => format!("{comp} ({} states)", block.dim()),
-        BlockKind::States { states } => format!("{comp} ({} states)", states.len()),
+        FactorKind::Mode { mu, .. } => format!("mode mu = {} of {comp}", short_c(*mu)),
+        FactorKind::Component { .. } => format!("{comp} ({} states)", block.dim()),
+        FactorKind::States { states } => format!("{comp} ({} states)", states.len()),
     }
 }
 
@@ -293,7 +293,7 @@ pub fn delay_free_stability(
     names: &[String],
 ) -> DelayFreeStability {
     if let Some((b, d)) = st
-        .blocks
+        .factors
         .iter()
         .zip(per_block)
         .find(|(_, d)| d.verdict == Verdict::Unstable)
@@ -303,7 +303,7 @@ pub fn delay_free_stability(
         };
     }
     if let Some((b, d)) = st
-        .blocks
+        .factors
         .iter()
         .zip(per_block)
         .find(|(_, d)| d.verdict == Verdict::Inconclusive)

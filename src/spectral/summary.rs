@@ -10,14 +10,54 @@
 //! needs no eigenvalue computation at all and an undirected fleet only the symmetric solver.
 
 use faer::c64;
+use serde::{Deserialize, Serialize};
 
 use super::mode::ConsensusMode;
 use super::stability::{self, BlockStability, DelayFreeStability};
 use super::SpectralError;
 use crate::model::{DelaySystem, Formulation, Plant, Topology};
-use crate::report::SystemSummary;
 use crate::structure::eigen::eig_real;
-use crate::structure::{BlockKind, Structure};
+use crate::structure::{FactorKind, Structure};
+
+/// The `system` object: what was certified (shared by `inspect --format json` and the report).
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct SystemSummary {
+    /// Number of ships (0 for a general `system: {E, F}` file).
+    pub ships: usize,
+    /// State dimension N of E and F.
+    pub state_dim: usize,
+    /// The coordinates of E and F.
+    pub formulation: Formulation,
+    /// Eigenvalues of the Laplacian as `[re, im]` pairs, sorted by real part then imaginary part
+    /// (empty for a general system).
+    pub laplacian_eigenvalues: Vec<[f64; 2]>,
+    /// Whether `E + F` is Hurwitz (stable at tau = 0).
+    pub delay_free_stable: bool,
+    /// Largest real part of the eigenvalues of `E + F`.
+    pub spectral_abscissa: f64,
+}
+
+/// The `system` object of docs/formats.md for `sys` built from `topology`. When the analysis fails
+/// (an eigenvalue iteration, or non-finite matrices), `delay_free_stable` is false and the
+/// spectral abscissa NaN: use [`analyse_system`] to see the error, and
+/// [`crate::spectral::exact_margin`]'s `delay_free_stability` for the three-way decision.
+pub fn system_summary(topology: &Topology, sys: &DelaySystem) -> SystemSummary {
+    match analyse_system(topology, sys) {
+        Ok(a) => a.summary,
+        Err(_) => SystemSummary {
+            ships: match &topology.plant {
+                Plant::Fleet(f) => f.len(),
+                Plant::General(_) => 0,
+            },
+            state_dim: sys.dim(),
+            formulation: sys.formulation,
+            laplacian_eigenvalues: Vec::new(),
+            delay_free_stable: false,
+            spectral_abscissa: f64::NAN,
+        },
+    }
+}
 
 /// Largest full block whose floating-point eigenvalues are listed (a dense nonsymmetric
 /// eigenproblem: about 2.5 s at 2,000 states on the development machine).
@@ -102,16 +142,16 @@ pub fn analyse_split(
     let formulation = structure.formulation;
     let dim = structure.states();
     let block_decisions: Vec<BlockStability> = structure
-        .blocks
+        .factors
         .iter()
         .map(|b| stability::block_stability(b, eta1, eta2))
         .collect();
     let delay_free = stability::delay_free_stability(&structure, &block_decisions, names);
     let mut eigs = Some(Vec::with_capacity(dim));
-    for b in &structure.blocks {
+    for b in &structure.factors {
         let roots: Vec<c64> = match b.kind {
-            BlockKind::Velocity { b: pin } => vec![c64::new(-eta2 * pin, 0.0)],
-            BlockKind::Mode { mu, b: pin, .. } => {
+            FactorKind::Velocity { b: pin } => vec![c64::new(-eta2 * pin, 0.0)],
+            FactorKind::Mode { mu, b: pin, .. } => {
                 let m = ConsensusMode::new(mu, pin, eta1, eta2);
                 let mut r = m.roots_at_zero().to_vec();
                 if mu.im != 0.0 {

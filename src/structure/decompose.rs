@@ -39,10 +39,10 @@ use std::str::FromStr;
 use num_complex::Complex64 as C64;
 use serde::{Deserialize, Serialize};
 
-use super::blocks::{component_system, disk_system};
 use super::components::Component;
 use super::enclosure::{enclose, Disk, Enclosure};
-use super::{BlockKind, Structure};
+use super::factors::{component_system, disk_system};
+use super::{FactorKind, Structure};
 use crate::model::{DelaySystem, Fleet, Formulation};
 
 /// How far `certify` splits the system before solving (`--decompose`).
@@ -139,7 +139,7 @@ impl Part {
 
 /// One block of the certificate's split.
 #[derive(Clone, Debug)]
-pub struct CertBlock {
+pub struct Block {
     /// What it stands for.
     pub part: Part,
     /// How many copies of it the characteristic function holds (the eigenvalues in a disk).
@@ -155,7 +155,7 @@ pub struct CertBlock {
     pub covers: Vec<usize>,
 }
 
-impl CertBlock {
+impl Block {
     /// Its number of states (one copy).
     pub fn dim(&self) -> usize {
         self.system.dim()
@@ -180,7 +180,7 @@ pub struct Decomposition {
     pub components: Vec<ComponentPlan>,
     /// The blocks, in order: components in topological order, within a component the velocity
     /// block first, then the disks in the order `enclose` gives them.
-    pub blocks: Vec<CertBlock>,
+    pub blocks: Vec<Block>,
 }
 
 impl Decomposition {
@@ -189,12 +189,12 @@ impl Decomposition {
         Decomposition {
             mode,
             components: Vec::new(),
-            blocks: vec![CertBlock {
+            blocks: vec![Block {
                 part: Part::Full,
                 multiplicity: 1,
                 system: full.clone(),
                 exact_if_binding: true,
-                covers: (0..st.blocks.len()).collect(),
+                covers: (0..st.factors.len()).collect(),
             }],
         }
     }
@@ -222,15 +222,15 @@ pub fn decompose(
     match fleet {
         Some(fleet) if !st.components.is_empty() => fleet_split(st, fleet, mode),
         _ => {
-            if st.blocks.len() <= 1 {
+            if st.factors.len() <= 1 {
                 return Decomposition::full(st, full, mode);
             }
             let blocks = st
-                .blocks
+                .factors
                 .iter()
-                .map(|b| CertBlock {
+                .map(|b| Block {
                     part: match &b.kind {
-                        BlockKind::States { states } => Part::States {
+                        FactorKind::States { states } => Part::States {
                             states: states.clone(),
                         },
                         _ => Part::Full,
@@ -253,7 +253,7 @@ pub fn decompose(
 fn fleet_split(st: &Structure, fleet: &Fleet, mode: DecomposeMode) -> Decomposition {
     // The exact split's blocks of each component (one pass: O(blocks)).
     let mut members: Vec<Vec<usize>> = vec![Vec::new(); st.components.len()];
-    for b in &st.blocks {
+    for b in &st.factors {
         if let Some(m) = members.get_mut(b.component) {
             m.push(b.index);
         }
@@ -288,7 +288,7 @@ fn fleet_split(st: &Structure, fleet: &Fleet, mode: DecomposeMode) -> Decomposit
                 });
                 let system = component_system(fleet, c);
                 if system.dim() > 0 {
-                    blocks.push(CertBlock {
+                    blocks.push(Block {
                         part: Part::Component { component: c.index },
                         multiplicity: 1,
                         system,
@@ -318,15 +318,15 @@ fn mode_blocks(
     b: f64,
     disks: &[Disk],
     fleet_alike: bool,
-    out: &mut Vec<CertBlock>,
+    out: &mut Vec<Block>,
 ) {
     let exact = c.sink || fleet_alike;
     let mut velocity = Vec::new();
     let mut per_disk: Vec<Vec<usize>> = vec![Vec::new(); disks.len()];
     for &k in own {
-        match st.blocks[k].kind {
-            BlockKind::Velocity { .. } => velocity.push(k),
-            BlockKind::Mode { mu, .. } => {
+        match st.factors[k].kind {
+            FactorKind::Velocity { .. } => velocity.push(k),
+            FactorKind::Mode { mu, .. } => {
                 if let Some(d) = nearest(disks, mu) {
                     per_disk[d].push(k);
                 }
@@ -336,7 +336,7 @@ fn mode_blocks(
     }
     if c.root && b > 0.0 {
         let system = component_velocity(fleet, b);
-        out.push(CertBlock {
+        out.push(Block {
             part: Part::Velocity {
                 component: c.index,
                 b,
@@ -348,7 +348,7 @@ fn mode_blocks(
         });
     }
     for (disk, covers) in disks.iter().zip(per_disk) {
-        out.push(CertBlock {
+        out.push(Block {
             part: Part::Mode {
                 component: c.index,
                 b,

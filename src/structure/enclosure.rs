@@ -1,6 +1,6 @@
 //! Rigorous enclosures of the eigenvalues of a component's `L_CC`: disks in the complex plane
 //! that together contain every eigenvalue, so that a mode certificate proven for every `mu` in
-//! its disk ([`crate::verify::mode`]) certifies the component without trusting a floating-point
+//! its disk ([`crate::proof::mode_disk`]) certifies the component without trusting a floating-point
 //! eigenvalue or eigenvector (docs/math.md section 4a, "Verifying a decomposed certificate").
 //!
 //! A floating-point eigendecomposition `A V ~ V D` only *proposes* centres; the radii are

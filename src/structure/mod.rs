@@ -12,7 +12,7 @@
 //! - **Lemma 1 (compression).** If `E`, `F` are block upper triangular in the same partition and
 //!   block `k` spans an invariant subspace, eq. 66 at `h` for `(E, F)` implies it for
 //!   `(E_k, F_k)`. So a certificate of the fleet is one of every sink block, and a sink block
-//!   that fails bounds the fleet ([`Block::sink`]).
+//!   that fails bounds the fleet ([`Factor::sink`]).
 //! - **Lemma 2 (composition).** If every diagonal block is strictly feasible at `h`, so is the
 //!   whole block-triangular system. So the minimum over blocks of their certified delays is a
 //!   sound certificate for the fleet; for the exact margin, the characteristic function is the
@@ -26,19 +26,19 @@
 //! estimates of `L_CC` are floating point ([`modes`]); the rigorous enclosures a proof rests on
 //! are [`enclosure`], and [`decompose`] builds a certificate's blocks from them.
 
-pub mod blocks;
 pub mod components;
 pub mod decompose;
 pub mod eigen;
 pub mod enclosure;
+pub mod factors;
 pub mod modes;
 
 use std::fmt;
 
-pub use blocks::{Block, BlockKind};
 pub use components::Component;
-pub use decompose::{decompose, CertBlock, DecomposeMode, Decomposition, Part};
+pub use decompose::{decompose, Block, DecomposeMode, Decomposition, Part};
 pub use eigen::EigenError;
+pub use factors::{Factor, FactorKind};
 pub use modes::{Eigenvalue, Spectrum, SpectrumMethod};
 
 use crate::model::graph::name_list;
@@ -90,7 +90,7 @@ pub struct Structure {
     pub components: Vec<Component>,
     /// The diagonal blocks; their characteristic functions (each to the power of its
     /// multiplicity) multiply to the system's.
-    pub blocks: Vec<Block>,
+    pub factors: Vec<Factor>,
 }
 
 impl Structure {
@@ -102,15 +102,15 @@ impl Structure {
             _ => Formulation::Reduced,
         };
         let components = components::components(fleet)?;
-        let mut blocks = Vec::new();
+        let mut out = Vec::new();
         for c in &components {
-            blocks::component_blocks(fleet, c, formulation, &mut blocks);
+            factors::component_factors(fleet, c, formulation, &mut out);
         }
         Ok(Structure {
             formulation,
             ships: fleet.len(),
             components,
-            blocks,
+            factors: out,
         })
     }
 
@@ -122,23 +122,23 @@ impl Structure {
             formulation: Formulation::General,
             ships: 0,
             components: Vec::new(),
-            blocks: blocks::state_blocks(sys, &comps),
+            factors: factors::state_factors(sys, &comps),
         }
     }
 
     /// Total number of states, `sum_k dim_k x multiplicity_k`: the state dimension of the
     /// closed loop the structure splits.
     pub fn states(&self) -> usize {
-        self.blocks.iter().map(|b| b.dim() * b.multiplicity).sum()
+        self.factors.iter().map(|b| b.dim() * b.multiplicity).sum()
     }
 
     /// Number of modes: the eigenvalues of the mode blocks counted with multiplicity (a complex
     /// pair counts twice); the velocity block is not a mode.
     pub fn mode_count(&self) -> usize {
-        self.blocks
+        self.factors
             .iter()
             .map(|b| match &b.kind {
-                BlockKind::Mode { mu, .. } => b.multiplicity * if mu.im == 0.0 { 1 } else { 2 },
+                FactorKind::Mode { mu, .. } => b.multiplicity * if mu.im == 0.0 { 1 } else { 2 },
                 _ => 0,
             })
             .sum()

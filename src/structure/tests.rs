@@ -24,7 +24,7 @@ pub(super) fn det_at(sys: &DelaySystem, s: C64, z: C64) -> C64 {
 fn factorisation_residual(full: &DelaySystem, st: &Structure) -> f64 {
     product_residual(
         full,
-        &st.blocks
+        &st.factors
             .iter()
             .map(|b| (&b.system, b.multiplicity))
             .collect::<Vec<_>>(),
@@ -135,9 +135,9 @@ fn chains_with_equal_weights_are_exact_defective_modes() {
         let f = Fleet::from_adjacency(a, 0.73, 1.02, pinning).unwrap();
         let st = Structure::of_fleet(&f, Formulation::Reduced).unwrap();
         assert_eq!(st.components.len(), 5);
-        for b in &st.blocks {
+        for b in &st.factors {
             assert!(b.dim() <= 2, "block of {} states", b.dim());
-            if let BlockKind::Mode { error, .. } = b.kind {
+            if let FactorKind::Mode { error, .. } = b.kind {
                 assert_eq!(error, 0.0);
             }
         }
@@ -172,7 +172,7 @@ fn components_are_in_topological_order_and_make_l_block_triangular() {
     // 6 ships -> 4 components -> 5 modes + the velocity block.
     assert_eq!(st.components.len(), 4);
     assert_eq!(st.mode_count(), 5);
-    assert_eq!(st.blocks.len(), 6);
+    assert_eq!(st.factors.len(), 6);
 }
 
 #[test]
@@ -192,10 +192,10 @@ fn tree5_is_all_two_state_blocks_with_the_in_degrees_as_eigenvalues() {
     let st = Structure::of_fleet(&f, Formulation::Reduced).unwrap();
     assert_eq!(st.components.len(), 5);
     let mut mus: Vec<f64> = st
-        .blocks
+        .factors
         .iter()
         .filter_map(|b| match b.kind {
-            BlockKind::Mode { mu, b: pin, error } => {
+            FactorKind::Mode { mu, b: pin, error } => {
                 assert_eq!((pin, error), (0.0, 0.0));
                 Some(mu.re)
             }
@@ -204,7 +204,7 @@ fn tree5_is_all_two_state_blocks_with_the_in_degrees_as_eigenvalues() {
         .collect();
     mus.sort_by(f64::total_cmp);
     assert_eq!(mus, vec![1.0, 1.0, 1.0, 1.5]);
-    assert!(matches!(st.blocks[0].kind, BlockKind::Velocity { b } if b == 1.0));
+    assert!(matches!(st.factors[0].kind, FactorKind::Velocity { b } if b == 1.0));
     check(&f, Formulation::Reduced).unwrap();
 }
 
@@ -218,10 +218,10 @@ fn general_system_splits_by_the_strongly_connected_components_of_its_states() {
         formulation: Formulation::General,
     };
     let st = Structure::of_system(&sys);
-    assert_eq!(st.blocks.len(), 2);
+    assert_eq!(st.factors.len(), 2);
     assert_eq!(st.states(), 2);
     assert!(factorisation_residual(&sys, &st) < 1e-14);
-    assert!(st.blocks[1].sink && !st.blocks[0].sink);
+    assert!(st.factors[1].sink && !st.factors[0].sink);
 }
 
 #[test]

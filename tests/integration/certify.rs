@@ -395,9 +395,9 @@ impl Rng {
 /// proof stand between it and a false certificate; the result must never exceed the exact margin.
 #[test]
 fn soundness_on_200_random_stable_systems() {
-    use delaycert::criteria::certify::{certify, KnownBound, Stop};
     use delaycert::criteria::eq66::Eq66;
-    use delaycert::criteria::search::SearchSettings;
+    use delaycert::criteria::ksection::SearchSettings;
+    use delaycert::criteria::proven_search::{certify, KnownBound, Stop};
     use delaycert::model::closed_loop::closed_loop;
     use delaycert::model::{DelaySystem, Fleet, Formulation};
     use delaycert::spectral::{delay_margin, DelayMargin, MarginSettings};
@@ -506,13 +506,13 @@ fn soundness_on_200_random_stable_systems() {
 /// acceptance threshold lowered to 1e-10, nothing above what the matrices prove is accepted.
 #[test]
 fn tiny_strictness_margin_cannot_produce_a_false_certificate() {
-    use delaycert::criteria::certify::{certify, KnownBound, Stop};
     use delaycert::criteria::eq66::lmi::{solve, Eq66Outcome, Eq66Settings};
     use delaycert::criteria::eq66::Eq66;
-    use delaycert::criteria::search::SearchSettings;
+    use delaycert::criteria::ksection::SearchSettings;
+    use delaycert::criteria::proven_search::{certify, KnownBound, Stop};
     use delaycert::criteria::Criterion;
     use delaycert::model::{DelaySystem, Formulation};
-    use delaycert::verify::{prove, ProofOutcome};
+    use delaycert::proof::ProofOutcome;
     use faer::mat;
 
     let sys = DelaySystem {
@@ -534,7 +534,9 @@ fn tiny_strictness_margin_cannot_produce_a_false_certificate() {
                 .into_iter()
                 .map(|(k, v)| (k.to_string(), v))
                 .collect();
-            let proof = prove(&eq66 as &dyn Criterion, &sys, tau, &unknowns).unwrap();
+            let proof = (&eq66 as &dyn Criterion)
+                .prove(&sys, tau, &unknowns)
+                .unwrap();
             assert!(
                 matches!(proof, ProofOutcome::Failed { .. }),
                 "a certificate above the eq. 66 supremum was proven at tau = {tau}"

@@ -21,8 +21,8 @@
 use std::collections::BTreeMap;
 
 use delaycert::criteria::bessel_legendre::BesselLegendre;
-use delaycert::criteria::certify::{certify, probe, Certification, KnownBound, Stop};
-use delaycert::criteria::search::SearchSettings;
+use delaycert::criteria::ksection::SearchSettings;
+use delaycert::criteria::proven_search::{certify, probe, Certification, KnownBound, Stop};
 use delaycert::criteria::{BuildContext, Coverage, Criterion, DelayClass, Registry};
 use delaycert::model::{DelaySystem, Formulation};
 use delaycert::report::{Report, Verdict};

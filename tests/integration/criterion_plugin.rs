@@ -9,9 +9,10 @@
 
 use std::collections::BTreeMap;
 
+use delaycert::conditions::{Condition, ExactSystem, Sense, ShapeError, Unknowns};
 use delaycert::criteria::{
-    BuildContext, Condition, Coverage, Criterion, CriterionError, ExactSystem, Registration,
-    Registry, Sense, ShapeError, Solution, SolveOutcome, Unknowns,
+    BuildContext, Coverage, Criterion, CriterionError, Registration, Registry, Solution,
+    SolveOutcome,
 };
 use delaycert::exact::DyadicMatrix;
 use delaycert::model::DelaySystem;

@@ -4,8 +4,8 @@
 //! lemma makes the minimum over blocks a certificate of the whole; the compression lemma makes it
 //! eq. 66's supremum when the binding block is invariant).
 
-use delaycert::criteria::certify::KnownBound;
-use delaycert::criteria::search::SearchSettings;
+use delaycert::criteria::ksection::SearchSettings;
+use delaycert::criteria::proven_search::KnownBound;
 use delaycert::criteria::Registry;
 use delaycert::model::generators::{
     leader_follower_tree, random_geometric, ring_with_chords, write_topology, Controller, Pinning,

@@ -8,6 +8,7 @@ mod criteria;
 mod criterion_plugin;
 mod decompose;
 mod inspect;
+mod layering;
 mod margin;
 mod model;
 mod mutation;

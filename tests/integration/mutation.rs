@@ -9,10 +9,10 @@
 use std::panic::{catch_unwind, AssertUnwindSafe};
 
 use delaycert::criteria::Registry;
-use delaycert::model::summary::system_summary;
 use delaycert::model::topology::{parse, LoadOptions};
 use delaycert::model::Formulation;
 use delaycert::pipeline::verify::{verify_bytes, VerifyRequest};
+use delaycert::spectral::summary::system_summary;
 
 use crate::common::root;
 

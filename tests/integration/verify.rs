@@ -5,15 +5,16 @@
 
 use delaycert::criteria::eq66::lmi::{self as eq66, Eq66Outcome, Eq66Settings};
 use delaycert::criteria::eq66::Eq66;
-use delaycert::criteria::search::SearchSettings;
+use delaycert::criteria::ksection::SearchSettings;
+use delaycert::criteria::Criterion;
 use delaycert::criteria::{Coverage, DelayClass};
 use delaycert::model::{DelaySystem, Formulation};
+use delaycert::proof::{
+    matrix_from_rows, system_from_rows, unknowns_from_rows, ProofOutcome, VerifyError,
+};
 use delaycert::report::{
     BlockCertificate, Certificate as ReportCertificate, ExactInfo, InputInfo, MarginValue, Report,
     SearchInfo, Settings, SystemSummary, Timing, ToolInfo, Verdict, REPORT_SCHEMA,
-};
-use delaycert::verify::{
-    matrix_from_rows, prove, system_from_rows, unknowns_from_rows, ProofOutcome, VerifyError,
 };
 use faer::{Mat, Side};
 use serde::Deserialize;
@@ -80,8 +81,11 @@ fn verify_certificate_detailed(
             .map(|(k, v)| (k.to_string(), v.clone()))
             .collect();
     let unknowns = unknowns_from_rows("certificate", &stored, sys.dim())?;
-    delaycert::verify::check_delay("certificate.delay", c.delay)?;
-    match prove(&Eq66::default(), &sys, at, &unknowns).map_err(|e| e.within("certificate"))? {
+    delaycert::proof::check_delay("certificate.delay", c.delay)?;
+    match Eq66::default()
+        .prove(&sys, at, &unknowns)
+        .map_err(|e| e.within("certificate"))?
+    {
         ProofOutcome::Proven(p) => {
             let b = |k: usize| p.bounds[k].lower;
             Ok((

@@ -16,7 +16,7 @@ use delaycert::model::generators::{
 use delaycert::pipeline::verify::{Binding, VerifyRequest, VerifyRun};
 use delaycert::pipeline::{self, CertifyRequest, PinningOverride, VerifyOutcome};
 use delaycert::report::Report;
-use delaycert::structure::blocks::disk_system;
+use delaycert::structure::factors::disk_system;
 use delaycert::structure::DecomposeMode;
 use num_complex::Complex64 as C64;
 use serde_json::{json, Value};

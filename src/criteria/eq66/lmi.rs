@@ -16,7 +16,7 @@
 //! `P, Q, R >= t I`, `-M >= t I` and `tr P + tr Q + tr R = 1`, accepting only
 //! `t >= threshold` ([`Eq66Settings::threshold`]). The returned matrices are re-checked here
 //! by a floating-point eigenvalue computation (a solver's claim that fails it is reported
-//! inconclusive); the proof proper is the exact check of [`super::exact`] in [`crate::verify`].
+//! inconclusive); the proof proper is the exact check of [`super::exact`] in [`crate::proof`].
 
 use crate::model::DelaySystem;
 use faer::{Mat, MatRef, Side};
@@ -30,8 +30,8 @@ pub struct Eq66Settings {
     /// (classic example: t = 6.6e-3 at 0.77, 1e-7 at 0.9927, 1e-9 at 0.9983), so a larger
     /// threshold gives away reach: 1e-7 certifies 0.9927, 1e-9 certifies 0.9983 against the
     /// independent CVXPY reference's 0.998. A small threshold cannot produce a false
-    /// certificate because `crate::criteria::certify` accepts a candidate only after
-    /// `crate::verify` has proven it in exact arithmetic (a candidate the proof refuses counts as
+    /// certificate because `crate::criteria::proven_search` accepts a candidate only after
+    /// `crate::proof` has proven it in exact arithmetic (a candidate the proof refuses counts as
     /// not certified).
     pub threshold: f64,
     /// Clarabel absolute and relative duality-gap tolerance. Default 1e-7.
@@ -111,7 +111,7 @@ impl Eq66Settings {
 }
 
 /// P, Q, R satisfying eq. 66 at `delay` with strictness margin `margin` (the solver's claim;
-/// the independent proof is `crate::verify`).
+/// the independent proof is `crate::proof`).
 #[derive(Clone, Debug)]
 pub struct Eq66Solution {
     /// The delay tau the certificate is for.
@@ -240,7 +240,7 @@ pub fn solve(sys: &DelaySystem, tau: f64, settings: &Eq66Settings) -> Eq66Outcom
 }
 
 /// Floating-point re-check of a claimed solution: `P, Q, R > 0` and `max eig M < 0` by
-/// faer's symmetric eigenvalues (not a proof; see `crate::verify`).
+/// faer's symmetric eigenvalues (not a proof; see `crate::proof`).
 fn float_check(sys: &DelaySystem, s: &Eq66Solution) -> Result<(), String> {
     let min_eig = |m: &Mat<f64>| {
         m.self_adjoint_eigenvalues(Side::Lower)

@@ -15,7 +15,7 @@
 //! in `[0, h]`** (docs/math.md section 4): [`Coverage::ConstantInterval`].
 //!
 //! - [`lmi`]: the SDP over the `sdp` crate (Clarabel) with its settings;
-//! - [`exact`]: `K = -tau M(tau)` formed exactly, the matrix [`crate::verify`] proves.
+//! - [`exact`]: `K = -tau M(tau)` formed exactly, the matrix [`crate::proof`] proves.
 
 pub mod exact;
 pub mod lmi;
@@ -25,9 +25,9 @@ use std::collections::BTreeMap;
 use faer::Mat;
 
 use super::{
-    BuildContext, Condition, Coverage, Criterion, CriterionError, ExactSystem, Registration, Sense,
-    ShapeError, Solution, SolveOutcome, Unknowns,
+    BuildContext, Coverage, Criterion, CriterionError, Registration, Solution, SolveOutcome,
 };
+use crate::conditions::{Condition, ExactSystem, Sense, ShapeError, Unknowns};
 use crate::exact::DyadicMatrix;
 use crate::model::DelaySystem;
 pub use lmi::{m_matrix, Eq66Outcome, Eq66Settings, Eq66Solution};

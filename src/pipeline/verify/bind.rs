@@ -8,7 +8,7 @@
 //! only ([`super::split`]): nothing here trusts a floating-point basis.
 
 use super::super::{load, LoadRequest, Loaded};
-use super::blocks::Names;
+use super::block_proofs::Names;
 use super::read::Read;
 use super::split;
 use crate::model::{DelaySystem, Plant};

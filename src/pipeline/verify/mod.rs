@@ -5,8 +5,8 @@
 //! 1. **the certificate**, block by block ([`blocks`]): the criterion named in the report forms
 //!    its conditions exactly from the stored delay and unknowns, and each is proven positive
 //!    definite in big-integer arithmetic. A `mode` block is proven for every eigenvalue `mu` in
-//!    its disk ([`crate::verify::mode`]), any other block as the delay system its E and F give
-//!    ([`crate::verify::prove`]);
+//!    its disk ([`crate::proof::mode_disk`]), any other block as the delay system its E and F give
+//!    ([`crate::proof::prove`]);
 //! 2. **the binding to the input** ([`bind`], [`split`]): the topology file (the report's
 //!    `input.path`, or `--topology`) is read again, its sha256 compared, the system rebuilt with
 //!    the report's formulation and gain overrides, the `system` summary's sizes checked; a full
@@ -25,7 +25,7 @@
 //! (one undecomposed eq. 66 block).
 
 mod bind;
-mod blocks;
+mod block_proofs;
 mod claims;
 mod read;
 mod split;
@@ -34,9 +34,9 @@ use rayon::prelude::*;
 
 use super::PipelineError;
 use crate::criteria::{BuildContext, Registry};
+use crate::proof::{check_delay, system_from_rows, unknowns_from_rows, Proof, VerifyError};
 use crate::report::BlockKind;
-use crate::verify::{check_delay, system_from_rows, unknowns_from_rows, Proof, VerifyError};
-use blocks::Names;
+use block_proofs::Names;
 use read::{parse_error, read, Read};
 
 /// What to verify.
@@ -265,7 +265,7 @@ pub fn verify_bytes(
                 let unknowns =
                     unknowns_from_rows(&unknowns_at, &b.unknowns, sys.dim()).map_err(in_report)?;
                 let at = request.at.unwrap_or(b.delay);
-                blocks::prove_block(
+                block_proofs::prove_block(
                     criterion.as_ref(),
                     k,
                     b,

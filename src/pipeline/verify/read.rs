@@ -4,9 +4,9 @@
 //! sizes, the requirement). A field that does not parse is named with its path.
 
 use super::super::{GainOverrides, PinningOverride, PipelineError};
+use crate::proof::VerifyError;
 use crate::report::v1::{self, REPORT_SCHEMA_V1};
 use crate::report::{BlockCertificate, Certificate, Report, REPORT_SCHEMA};
-use crate::verify::VerifyError;
 
 /// What a report says about how its system was built: enough to rebuild E and F.
 pub(super) struct BuildSpec {

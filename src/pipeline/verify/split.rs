@@ -23,12 +23,12 @@
 use num_complex::Complex64 as C64;
 
 use super::bind::equal;
-use super::blocks::Names;
+use super::block_proofs::Names;
 use crate::model::{DelaySystem, Fleet, Formulation};
 use crate::report::{BlockKind, Certificate};
-use crate::structure::blocks::{component_system, disk_system};
 use crate::structure::components::Component;
 use crate::structure::enclosure::{cover_usage, Disk};
+use crate::structure::factors::{component_system, disk_system};
 use crate::structure::Structure;
 
 /// The blocks of one component, as found in the certificate.
@@ -266,9 +266,9 @@ pub(super) fn bind_states(
     let st = Structure::of_system(sys);
     let n = sys.dim();
     let mut of_state = vec![usize::MAX; n];
-    let mut members: Vec<Vec<usize>> = Vec::with_capacity(st.blocks.len());
-    for (c, b) in st.blocks.iter().enumerate() {
-        if let crate::structure::BlockKind::States { states } = &b.kind {
+    let mut members: Vec<Vec<usize>> = Vec::with_capacity(st.factors.len());
+    for (c, b) in st.factors.iter().enumerate() {
+        if let crate::structure::FactorKind::States { states } = &b.kind {
             for &s in states {
                 if let Some(slot) = of_state.get_mut(s) {
                     *slot = c;

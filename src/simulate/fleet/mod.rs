@@ -34,14 +34,15 @@ pub use spectrum::rightmost as rightmost_root;
 
 use super::dde::{Flow, History, Integrator};
 use super::error::SimError;
-use super::fleet_model::{FleetModel, ModelKind};
-use super::format::short;
+use super::fleet_model::FleetModel;
 use super::linear::LinearFleet;
 use super::outcome::SimOutcome;
-use super::scenario::Scenario;
 use super::settings::SimSettings;
 use super::ship::ShipFleet;
 use super::verdict::{self, Evidence, RootInfo, Verdict};
+use crate::format::short;
+use crate::model::scenario::ModelKind;
+use crate::model::scenario::Scenario;
 use crate::model::Fleet;
 use summary::Run;
 

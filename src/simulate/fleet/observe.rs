@@ -9,7 +9,7 @@ use super::super::dde::Flow;
 use super::super::fleet_model::FleetModel;
 use super::super::metrics::{self, Trace};
 use super::super::outcome::Series;
-use super::super::reference::Reference;
+use crate::model::scenario::reference::Reference;
 
 /// Bins kept per traced signal.
 const TRACE_BINS: usize = 1 << 16;

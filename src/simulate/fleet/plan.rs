@@ -18,13 +18,13 @@
 //! capped at [`SAMPLE_CAP`] ship-samples (the CSV would be about 60 MB).
 
 use super::super::coupling::{Coupling, Link};
-use super::super::delay_profile::DelayProfileSpec;
 use super::super::error::{Quantity, Setting, SimError};
-use super::super::fleet_model::ModelKind;
-use super::super::format::short;
 use super::super::profiles::{Grid, LinkProfile};
-use super::super::scenario::Scenario;
 use super::super::settings::{SimSettings, Spacing};
+use crate::format::short;
+use crate::model::scenario::delay_profile::DelayProfileSpec;
+use crate::model::scenario::ModelKind;
+use crate::model::scenario::Scenario;
 use crate::model::Fleet;
 
 /// Work cap of one fleet run: integration steps times (states + links). On the benchmark
@@ -457,7 +457,7 @@ fn build_coupling(
             format!("delay profile `{profile}`: {why}"),
             format!(
                 "give a profile of the form {}",
-                super::super::delay_profile::PROFILE_SYNTAX
+                crate::model::scenario::delay_profile::PROFILE_SYNTAX
             ),
         )
     })?;
@@ -470,7 +470,7 @@ fn build_coupling(
                 "give a valid profile",
             )
         })?;
-        let resolve = |end: &str, r: &super::super::scenario::ShipRef| {
+        let resolve = |end: &str, r: &crate::model::scenario::ShipRef| {
             r.resolve(&fleet.names).ok_or_else(|| {
                 SimError::invalid(
                     Setting::field(file, format!("scenario.link_delays[{k}].{end}")),

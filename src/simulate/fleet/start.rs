@@ -5,8 +5,8 @@
 
 use super::super::dde::InitialHistory;
 use super::super::fleet_model::{FleetModel, ShipStart};
-use super::super::format::short;
-use super::super::scenario::Scenario;
+use crate::format::short;
+use crate::model::scenario::Scenario;
 
 /// Each ship's start: the scenario's `initial`, or the default start.
 pub(super) fn ship_starts(n: usize, offsets: &[[f64; 2]], scenario: &Scenario) -> Vec<ShipStart> {

@@ -2,12 +2,12 @@
 //! mode in closed form (docs/math.md sections 5 and 7), the ship model's equality with the double
 //! integrator (docs/math.md section 8), and the properties of the delay profiles.
 
-use super::super::delay_profile::DelayProfileSpec;
-use super::super::reference::Reference;
-use super::super::scenario::InitialState;
 use super::super::settings::Spacing;
 use super::super::verdict::Verdict;
 use super::*;
+use crate::model::scenario::delay_profile::DelayProfileSpec;
+use crate::model::scenario::reference::Reference;
+use crate::model::scenario::InitialState;
 use faer::Mat;
 
 fn fleet(adj: &[Vec<f64>], b: f64) -> Fleet {

@@ -33,7 +33,7 @@ fn check(fleet: &Fleet, mode: DecomposeMode) -> Result<Decomposition, TestCaseEr
     let tol = 1e-11 * full.dim() as f64;
     prop_assert!(r <= tol, "residual {} above {}", r, tol);
     // Every block of the exact split is covered by exactly one certificate block.
-    let mut seen = vec![0usize; st.blocks.len()];
+    let mut seen = vec![0usize; st.factors.len()];
     for b in &d.blocks {
         for &k in &b.covers {
             seen[k] += 1;
@@ -187,7 +187,7 @@ fn none_is_the_whole_closed_loop() {
     assert_eq!(d.blocks.len(), 1);
     assert_eq!(d.blocks[0].part, Part::Full);
     assert_eq!(d.blocks[0].system.e, full.e);
-    assert_eq!(d.blocks[0].covers.len(), st.blocks.len());
+    assert_eq!(d.blocks[0].covers.len(), st.factors.len());
 }
 
 #[test]

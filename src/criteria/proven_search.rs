@@ -1,17 +1,18 @@
-//! Certification of one delay system by one criterion: the delay search of [`super::search`]
+//! Certification of one delay system by one criterion: the delay search of [`super::ksection`]
 //! driven by [`Criterion::solve`], where every candidate certificate is proven by the solver-free
-//! check of [`crate::verify`] before it counts.
+//! check of [`crate::proof`] before it counts.
 //!
 //! A solver status is not a certificate (docs/math.md section 7: with a 1e-10 strictness margin
 //! and trusting only "solved", a bisection accepted a delay above the exact margin). Here a probe
-//! is `Proven` only when the returned unknowns pass [`crate::verify::prove`] in exact arithmetic,
+//! is `Proven` only when the returned unknowns pass [`crate::proof::prove`] in exact arithmetic,
 //! so the certified delay cannot exceed what the matrices really prove, whatever the solver does.
 
-use super::search::{largest_certified_delay, ProbeResult, SearchOutcome, SearchSettings};
+use super::ksection::{largest_certified_delay, ProbeResult, SearchOutcome, SearchSettings};
 use super::{Criterion, Solution, SolveOutcome};
+use crate::conditions::Unknowns;
 use crate::model::DelaySystem;
-use crate::verify::mode::{prove_mode_disk, ModeDisk};
-use crate::verify::{prove, Proof, ProofOutcome, VerifyError};
+use crate::proof::mode_disk::ModeDisk;
+use crate::proof::{Proof, ProofOutcome, VerifyError};
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::{Arc, Mutex};
 use std::time::Instant;
@@ -101,7 +102,7 @@ pub enum KnownBound {
 }
 
 /// What a probe's exact proof covers: the block's own `(E, F)`, or every mode block whose
-/// Laplacian eigenvalue lies in a disk ([`crate::verify::mode`]).
+/// Laplacian eigenvalue lies in a disk ([`crate::proof::mode_disk`]).
 #[derive(Clone, Copy, Debug, PartialEq, Default)]
 pub enum Target {
     /// The system as given.
@@ -118,11 +119,11 @@ impl Target {
         criterion: &dyn Criterion,
         sys: &DelaySystem,
         delay: f64,
-        unknowns: &super::Unknowns,
+        unknowns: &Unknowns,
     ) -> Result<ProofOutcome, VerifyError> {
         match self {
-            Target::System => prove(criterion, sys, delay, unknowns),
-            Target::Mode(m) => prove_mode_disk(criterion, m, delay, unknowns),
+            Target::System => criterion.prove(sys, delay, unknowns),
+            Target::Mode(m) => criterion.prove_mode_disk(m, delay, unknowns),
         }
     }
 }

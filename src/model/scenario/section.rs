@@ -1,12 +1,12 @@
 //! The types of the `scenario` section (what a fleet simulation runs), their defaults, and the
 //! range checks of [`Scenario::validate`]. Reading them from JSON is `parse`'s job.
 
-use super::super::delay_profile::DelayProfileSpec;
-use super::super::fleet_model::ModelKind;
-use super::super::format::short;
-use super::super::reference::Reference;
-use super::super::ship::ShipParams;
+use super::delay_profile::DelayProfileSpec;
 use super::error::ScenarioError;
+use super::model_kind::ModelKind;
+use super::reference::Reference;
+use super::ship_params::ShipParams;
+use crate::format::short;
 
 /// Initial state of one ship.
 #[derive(Clone, Debug, PartialEq)]

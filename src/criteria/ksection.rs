@@ -3,7 +3,7 @@
 //! Feasibility of eq. 66 is monotone in the delay (docs/math.md section 4: a certificate at `h` is a
 //! certificate for every delay in `(0, h]`), so the certified set is an interval `(0, tau_cert)`
 //! and bracketing is exact. The search keeps a bracket `[lower, upper]` where `lower` is the
-//! largest delay whose certificate has been *proven* by [`crate::verify`] (never merely claimed by
+//! largest delay whose certificate has been *proven* by [`crate::proof`] (never merely claimed by
 //! the solver) and `upper` is the smallest delay that was not certified. When the exact delay
 //! margin `tau*` is known it is the initial `upper`: no sound certificate reaches it, so that end
 //! of the bracket costs no solve.

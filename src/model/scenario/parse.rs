@@ -6,12 +6,12 @@
 
 use serde_json::{Map, Value};
 
-use super::super::delay_profile::DelayProfileSpec;
-use super::super::fleet_model::ModelKind;
-use super::super::reference::{Reference, ReferenceKind};
-use super::super::ship::ShipParams;
+use super::delay_profile::DelayProfileSpec;
 use super::error::ScenarioError;
+use super::model_kind::ModelKind;
+use super::reference::{Reference, ReferenceKind};
 use super::section::{InitialState, LinkDelay, Scenario, ShipRef};
+use super::ship_params::ShipParams;
 
 type R<T> = Result<T, ScenarioError>;
 

@@ -43,7 +43,7 @@ use crate::model::{DelaySystem, Fleet, Formulation};
 
 /// What a block stands for.
 #[derive(Clone, Debug, PartialEq)]
-pub enum BlockKind {
+pub enum FactorKind {
     /// The pinned root's consensus velocity `q' = -eta2 b q` (1 state, `F = 0`): the part of the
     /// mode `mu = 0` the reduced coordinates keep.
     Velocity {
@@ -74,7 +74,7 @@ pub enum BlockKind {
 
 /// One diagonal block of the split.
 #[derive(Clone, Debug)]
-pub struct Block {
+pub struct Factor {
     /// Position in [`super::Structure::blocks`].
     pub index: usize,
     /// The component it comes from (for a general system: the state component).
@@ -84,7 +84,7 @@ pub struct Block {
     /// times.
     pub ships: Arc<[usize]>,
     /// What it stands for.
-    pub kind: BlockKind,
+    pub kind: FactorKind,
     /// How many identical copies of it the characteristic function contains (a repeated or
     /// defective eigenvalue of `L_CC`).
     pub multiplicity: usize,
@@ -98,7 +98,7 @@ pub struct Block {
     pub translation_root: bool,
 }
 
-impl Block {
+impl Factor {
     /// Its number of states (one copy).
     pub fn dim(&self) -> usize {
         self.system.dim()
@@ -151,7 +151,7 @@ pub fn mode_system(mu: C64, b: f64, eta1: f64, eta2: f64) -> DelaySystem {
 /// The block of the modes with eigenvalue in a disk centred at `center`: the 2-state block of
 /// [`mode_system`] for a real disk, else the 4-state real block of a complex pair with
 /// `mu = center` (built as a pair even when the centre happens to be real), exactly as
-/// [`crate::verify::mode`] forms it at the disk's centre.
+/// [`crate::proof::mode_disk`] forms it at the disk's centre.
 pub fn disk_system(center: C64, b: f64, real: bool, eta1: f64, eta2: f64) -> DelaySystem {
     if real {
         second_order(&Mat::from_fn(1, 1, |_, _| center.re), &[b], eta1, eta2)
@@ -202,18 +202,18 @@ fn sub_fleet(c: &Component, eta1: f64, eta2: f64) -> Fleet {
 
 /// The blocks of one component of `fleet` in `formulation` (`Reduced` or `Paper`), appended
 /// to `out`.
-pub(crate) fn component_blocks(
+pub(crate) fn component_factors(
     fleet: &Fleet,
     c: &Component,
     formulation: Formulation,
-    out: &mut Vec<Block>,
+    out: &mut Vec<Factor>,
 ) {
     let (eta1, eta2) = (fleet.eta1, fleet.eta2);
     let paper = formulation == Formulation::Paper;
     let ships: Arc<[usize]> = Arc::from(c.ships.as_slice());
     let mut push =
-        |kind: BlockKind, multiplicity: usize, system: DelaySystem, translation: bool| {
-            out.push(Block {
+        |kind: FactorKind, multiplicity: usize, system: DelaySystem, translation: bool| {
+            out.push(Factor {
                 index: out.len(),
                 component: c.index,
                 ships: Arc::clone(&ships),
@@ -231,14 +231,14 @@ pub(crate) fn component_blocks(
                     // The mode mu = 0 keeps its root s = 0: s^2 + eta2 b s.
                     let mu = C64::new(0.0, 0.0);
                     push(
-                        BlockKind::Mode { mu, b, error: 0.0 },
+                        FactorKind::Mode { mu, b, error: 0.0 },
                         1,
                         mode_system(mu, b, eta1, eta2),
                         true,
                     );
                 } else if b > 0.0 {
                     let sys = general(Mat::from_fn(1, 1, |_, _| -eta2 * b), Mat::zeros(1, 1));
-                    push(BlockKind::Velocity { b }, 1, sys, false);
+                    push(FactorKind::Velocity { b }, 1, sys, false);
                 }
             }
             for &Eigenvalue {
@@ -248,7 +248,7 @@ pub(crate) fn component_blocks(
             } in &c.spectrum.eigenvalues
             {
                 push(
-                    BlockKind::Mode {
+                    FactorKind::Mode {
                         mu: value,
                         b,
                         error,
@@ -261,7 +261,7 @@ pub(crate) fn component_blocks(
         }
         None => {
             let symmetric = c.is_symmetric();
-            let kind = BlockKind::Component { symmetric };
+            let kind = FactorKind::Component { symmetric };
             if c.root && !paper {
                 push(kind, 1, root_reduced(c, eta1, eta2), false);
             } else {
@@ -278,7 +278,7 @@ pub(crate) fn component_blocks(
 
 /// The diagonal blocks `E[C, C]`, `F[C, C]` of a general system in the order of its state
 /// components.
-pub(crate) fn state_blocks(sys: &DelaySystem, components: &[(Vec<usize>, bool)]) -> Vec<Block> {
+pub(crate) fn state_factors(sys: &DelaySystem, components: &[(Vec<usize>, bool)]) -> Vec<Factor> {
     components
         .iter()
         .enumerate()
@@ -286,11 +286,11 @@ pub(crate) fn state_blocks(sys: &DelaySystem, components: &[(Vec<usize>, bool)])
             let m = states.len();
             let e = Mat::from_fn(m, m, |i, j| sys.e[(states[i], states[j])]);
             let f = Mat::from_fn(m, m, |i, j| sys.f[(states[i], states[j])]);
-            Block {
+            Factor {
                 index: k,
                 component: k,
                 ships: Arc::from(Vec::new()),
-                kind: BlockKind::States {
+                kind: FactorKind::States {
                     states: states.clone(),
                 },
                 multiplicity: 1,

@@ -16,7 +16,7 @@
 //!    settles at least one block, and usually the first one settles every other: one bisection
 //!    and one solve per block in all.
 //!
-//! Every accepted certificate is proven exactly, as in [`super::certify`]. Blocks whose
+//! Every accepted certificate is proven exactly, as in [`super::proven_search`]. Blocks whose
 //! `(E_k, F_k)` and proof target are bitwise identical are solved once (repeated Laplacian
 //! eigenvalues, identical followers of a tree).
 
@@ -24,14 +24,16 @@ use std::collections::HashMap;
 
 use rayon::prelude::*;
 
-use super::certify::{certify_as, probe_as, Certification, KnownBound, Rejection, Stop, Target};
-use super::search::{ProbeResult, SearchOutcome, SearchSettings};
+use super::ksection::{ProbeResult, SearchOutcome, SearchSettings};
+use super::proven_search::{
+    certify_as, probe_as, Certification, KnownBound, Rejection, Stop, Target,
+};
 use super::Criterion;
 use crate::model::DelaySystem;
 
 /// One block to certify: its system and what is known of its exact margin.
 #[derive(Clone, Copy, Debug)]
-pub struct Block<'a> {
+pub struct BlockTask<'a> {
     /// `(E_k, F_k)`.
     pub system: &'a DelaySystem,
     /// Its exact margin (or that it is unbounded, or unstable without delay).
@@ -79,7 +81,7 @@ impl BlocksCertification {
 /// How the likely binding block (the one with the smallest exact margin) is searched, given its
 /// index and block: [`certify_blocks`] uses the plain search of [`certify_as`];
 /// `--criterion best` hands in the certification its ladder already climbed on that block.
-pub type FirstSearch<'a> = &'a (dyn Fn(usize, &Block) -> Certification + Sync);
+pub type FirstSearch<'a> = &'a (dyn Fn(usize, &BlockTask) -> Certification + Sync);
 
 /// A search of one probe at `tau` (a block checked at the candidate delay).
 fn single_probe(
@@ -174,7 +176,7 @@ fn key(sys: &DelaySystem, target: &Target) -> Vec<u64> {
 
 /// The block searched first: the smallest exact margin (ties: the first). A block unstable
 /// without delay counts as margin 0.
-pub fn likely_binding(blocks: &[Block]) -> Option<usize> {
+pub fn likely_binding(blocks: &[BlockTask]) -> Option<usize> {
     (0..blocks.len()).min_by(|&a, &b| {
         order_key(&blocks[a])
             .total_cmp(&order_key(&blocks[b]))
@@ -182,7 +184,7 @@ pub fn likely_binding(blocks: &[Block]) -> Option<usize> {
     })
 }
 
-fn order_key(b: &Block) -> f64 {
+fn order_key(b: &BlockTask) -> f64 {
     match b.bound {
         KnownBound::ExactMargin(t) => t,
         KnownBound::Unbounded => f64::INFINITY,
@@ -193,13 +195,13 @@ fn order_key(b: &Block) -> f64 {
 /// Certifies every block (see the module documentation for the order of work).
 /// `progress(block, count, delay, result)` is called after every solve.
 pub fn certify_blocks(
-    blocks: &[Block],
+    blocks: &[BlockTask],
     criterion: &dyn Criterion,
     settings: &SearchSettings,
     stop: &Stop,
     progress: &(dyn Fn(usize, usize, f64, &ProbeResult) + Sync),
 ) -> BlocksCertification {
-    let first = |i: usize, b: &Block| {
+    let first = |i: usize, b: &BlockTask| {
         certify_as(
             b.system,
             criterion,
@@ -215,7 +217,7 @@ pub fn certify_blocks(
 
 /// [`certify_blocks`] with the first block (the likely binding one) searched by `first`.
 pub fn certify_blocks_from(
-    blocks: &[Block],
+    blocks: &[BlockTask],
     criterion: &dyn Criterion,
     settings: &SearchSettings,
     stop: &Stop,
@@ -375,8 +377,8 @@ pub fn certify_blocks_from(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::criteria::certify::certify;
     use crate::criteria::eq66::Eq66;
+    use crate::criteria::proven_search::certify;
     use crate::model::Formulation;
     use faer::mat;
 
@@ -401,10 +403,10 @@ mod tests {
         // Three distinct modes (the binding one is the stiffest) and a repeated one.
         let modes = [(1.5, 0.6), (2.5, 1.8), (1.5, 0.6), (3.0, 0.5)];
         let systems: Vec<DelaySystem> = modes.iter().map(|&(c, k)| second_order(c, k)).collect();
-        let blocks: Vec<Block> = systems
+        let blocks: Vec<BlockTask> = systems
             .iter()
             .zip(modes)
-            .map(|(s, (c, k))| Block {
+            .map(|(s, (c, k))| BlockTask {
                 system: s,
                 bound: KnownBound::ExactMargin(margin(c, k)),
                 target: Target::System,
@@ -466,12 +468,12 @@ mod tests {
             formulation: Formulation::General,
         };
         let blocks = [
-            Block {
+            BlockTask {
                 system: &stable,
                 bound: KnownBound::ExactMargin(margin(1.0, 0.5)),
                 target: Target::System,
             },
-            Block {
+            BlockTask {
                 system: &unstable,
                 bound: KnownBound::DelayFreeUnstable,
                 target: Target::System,

@@ -15,14 +15,14 @@
 //! every condition's theorem matrix (for eq. 66: `P, Q, R >= t I` and `M <= -t I`), the same
 //! quantity the solver's margin maximises before its normalisation.
 
-pub mod mode;
+pub mod mode_disk;
 
 use std::fmt;
 
 use faer::Mat;
 use serde::Serialize;
 
-use crate::criteria::{Condition, Criterion, ExactSystem, Sense, ShapeError, Unknowns};
+use crate::conditions::{Condition, ConditionsOf, ExactSystem, Sense, ShapeError, Unknowns};
 use crate::exact::definite::{prove_positive_definite, Definiteness, Obstruction};
 use crate::exact::dyadic::{ratio_down, Dyadic, DyadicMatrix};
 use crate::model::DelaySystem;
@@ -327,21 +327,20 @@ pub fn unknowns_from_rows<'a>(
     Ok(out)
 }
 
-/// Proves the certificate `unknowns` of `criterion` for `sys` at `delay`, in exact arithmetic.
+/// Proves, in exact arithmetic, the conditions a certificate gives for `sys` at `delay`
+/// (`conditions` forms them for the exact system: a criterion's
+/// [`crate::criteria::Criterion::conditions`] with its unknowns).
 ///
 /// A malformed certificate (wrong shape for the criterion, a delay that is not positive) is an
 /// error; a certificate that does not prove stability is a normal outcome.
-pub fn prove(
-    criterion: &dyn Criterion,
+pub fn prove_conditions(
+    conditions: ConditionsOf,
     sys: &DelaySystem,
     delay: f64,
-    unknowns: &Unknowns,
 ) -> Result<ProofOutcome, VerifyError> {
     check_delay("delay", delay)?;
     let exact = ExactSystem::from_system(sys);
-    let conditions = criterion
-        .conditions(&exact, delay, unknowns)
-        .map_err(VerifyError::Shape)?;
+    let conditions = conditions(&exact).map_err(VerifyError::Shape)?;
     let fail = |reason: String| ProofOutcome::Failed { delay, reason };
     let mut bounds = Vec::with_capacity(conditions.len());
     for c in &conditions {

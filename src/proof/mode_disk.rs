@@ -27,7 +27,7 @@
 use num_complex::Complex64 as C64;
 
 use super::{ConditionBound, Proof, ProofOutcome, VerifyError};
-use crate::criteria::{Condition, Criterion, ExactSystem, Sense, Unknowns};
+use crate::conditions::{Condition, ConditionsOf, ExactSystem, Sense};
 use crate::exact::definite::{prove_positive_definite, Definiteness};
 use crate::exact::dyadic::{ratio_down, up_f64, Dyadic, DyadicMatrix};
 
@@ -130,12 +130,14 @@ fn half(m: &DyadicMatrix) -> DyadicMatrix {
     m.scale(0.5)
 }
 
-/// Proves `unknowns` for the mode block of every `mu` in the disk, at `delay`.
+/// Proves a certificate for the mode block of every `mu` in the disk, at `delay`: `conditions`
+/// forms the certificate's conditions for an exact block (a criterion's conditions with its
+/// unknowns), `spec` names the criterion in messages.
 pub fn prove_mode_disk(
-    criterion: &dyn Criterion,
+    conditions: ConditionsOf,
+    spec: &str,
     mode: &ModeDisk,
     delay: f64,
-    unknowns: &Unknowns,
 ) -> Result<ProofOutcome, VerifyError> {
     super::check_delay("delay", delay)?;
     for v in [
@@ -159,9 +161,7 @@ pub fn prove_mode_disk(
         )));
     }
     let at = |x: i64, y: i64| -> Result<Vec<Condition>, VerifyError> {
-        criterion
-            .conditions(&exact_block(mode, x, y), delay, unknowns)
-            .map_err(VerifyError::Shape)
+        conditions(&exact_block(mode, x, y)).map_err(VerifyError::Shape)
     };
     let k0 = at(0, 0)?;
     let fail = |reason: String| Ok(ProofOutcome::Failed { delay, reason });
@@ -190,7 +190,7 @@ pub fn prove_mode_disk(
             // Check at x = 2: K0 + 2 Kx + 4 Kxx.
             let at2 = m0.add(&kx.scale(2.0)).add(&kxx.scale(4.0));
             if !same(&at2, &x2[i].matrix) {
-                return Err(not_quadratic(criterion, &c0.name));
+                return Err(not_quadratic(spec, &c0.name));
             }
             let mut lin = fro_up(&kx);
             let mut quad = fro_up(&kxx);
@@ -206,7 +206,7 @@ pub fn prove_mode_disk(
                     .sub(&kxy.scale(2.0))
                     .add(&kyy.scale(4.0));
                 if !same(&check, &y2[i].matrix) {
-                    return Err(not_quadratic(criterion, &c0.name));
+                    return Err(not_quadratic(spec, &c0.name));
                 }
                 lin = (lin + fro_up(&ky)).next_up();
                 quad = ((quad + fro_up(&kxy)).next_up() + fro_up(&kyy)).next_up();
@@ -260,11 +260,11 @@ pub fn prove_mode_disk(
     }))
 }
 
-fn not_quadratic(criterion: &dyn Criterion, name: &str) -> VerifyError {
+fn not_quadratic(spec: &str, name: &str) -> VerifyError {
     VerifyError::Malformed(format!(
         "criterion `{}`: condition {name} is not a polynomial of degree 2 in E and F, so its variation over an \
          eigenvalue disk cannot be bounded; certify the component whole instead",
-        criterion.spec()
+        spec
     ))
 }
 
@@ -278,89 +278,5 @@ fn show(mu: C64) -> String {
             if mu.im < 0.0 { '-' } else { '+' },
             mu.im.abs()
         )
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use crate::criteria::eq66::Eq66;
-    use crate::structure::blocks::mode_system;
-
-    fn solve_mode(m: &ModeDisk, delay: f64) -> Unknowns {
-        let sys = mode_system(m.center, m.b, m.eta1, m.eta2);
-        match Eq66::default().solve(&sys, delay, 0) {
-            crate::criteria::SolveOutcome::Feasible(s) => s.unknowns,
-            other => panic!("mode at {delay} not feasible: {other:?}"),
-        }
-    }
-
-    /// A real mode certificate at half its certified delay covers a small disk, but not a disk
-    /// that reaches a mode with a much smaller margin.
-    #[test]
-    fn a_real_mode_certificate_covers_a_small_disk_and_not_a_large_one() {
-        let base = ModeDisk {
-            eta1: 0.73,
-            eta2: 1.02,
-            b: 0.8,
-            center: C64::new(3.0, 0.0),
-            radius: 0.0,
-            real: true,
-        };
-        let u = solve_mode(&base, 0.8);
-        let exact = prove_mode_disk(&Eq66::default(), &base, 0.8, &u).unwrap();
-        let m0 = exact.proof().expect("proven at the centre").margin;
-        let small = ModeDisk {
-            radius: 1e-9,
-            ..base
-        };
-        let p = prove_mode_disk(&Eq66::default(), &small, 0.8, &u).unwrap();
-        let m = p.proof().expect("a tiny disk is covered").margin;
-        assert!(m <= m0 && m > 0.5 * m0, "{m} vs {m0}");
-        // mu = 3 + 10 has eq. 66 margin far below (stiffer coupling): a disk reaching it fails.
-        let large = ModeDisk {
-            radius: 10.0,
-            ..base
-        };
-        assert!(matches!(
-            prove_mode_disk(&Eq66::default(), &large, 0.8, &u).unwrap(),
-            ProofOutcome::Failed { .. }
-        ));
-    }
-
-    /// The 4-state block at (alpha, 0) is two copies of the real block: a complex-pair
-    /// certificate at beta = 0.4 proves a small disk around it.
-    #[test]
-    fn a_complex_pair_certificate_covers_a_small_disk() {
-        let m = ModeDisk {
-            eta1: 0.8,
-            eta2: 1.1,
-            b: 0.7,
-            center: C64::new(1.5, 0.4),
-            radius: 1e-8,
-            real: false,
-        };
-        let u = solve_mode(&ModeDisk { radius: 0.0, ..m }, 0.6);
-        let p = prove_mode_disk(&Eq66::default(), &m, 0.6, &u).unwrap();
-        assert!(p.proof().is_some(), "{p:?}");
-    }
-
-    #[test]
-    fn malformed_disks_are_errors() {
-        let m = ModeDisk {
-            eta1: 1.0,
-            eta2: 1.0,
-            b: 0.5,
-            center: C64::new(1.0, 0.5),
-            radius: 0.0,
-            real: true,
-        };
-        assert!(prove_mode_disk(&Eq66::default(), &m, 0.5, &Unknowns::new()).is_err());
-        let m = ModeDisk {
-            center: C64::new(1.0, 0.0),
-            radius: -1.0,
-            ..m
-        };
-        assert!(prove_mode_disk(&Eq66::default(), &m, 0.5, &Unknowns::new()).is_err());
     }
 }

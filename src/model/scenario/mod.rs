@@ -36,12 +36,20 @@
 //! The topology loader calls [`Scenario::from_json`] with the file's path, so that every error
 //! names the file and the field.
 
+pub mod delay_profile;
 mod error;
+pub mod model_kind;
 mod parse;
+pub mod reference;
 mod section;
+pub mod ship_params;
 
+pub use delay_profile::{DelayProfileSpec, PROFILE_SYNTAX};
 pub use error::ScenarioError;
+pub use model_kind::ModelKind;
+pub use reference::{Reference, ReferenceKind};
 pub use section::{InitialState, LinkDelay, Scenario, ShipRef};
+pub use ship_params::ShipParams;
 
 impl Scenario {
     /// Parses and validates the `scenario` value of the file `path` for a fleet of `ships`
@@ -63,8 +71,8 @@ impl Scenario {
 
 #[cfg(test)]
 mod tests {
-    use super::super::delay_profile::DelayProfileSpec;
-    use super::super::fleet_model::ModelKind;
+    use super::delay_profile::DelayProfileSpec;
+    use super::model_kind::ModelKind;
     use super::*;
     use serde_json::json;
 

@@ -3,25 +3,26 @@
 //!
 //! - a `mode` block stands for every eigenvalue `mu` of its component's `L_CC` in the disk
 //!   `|mu - center| <= radius`, so its unknowns are proven for **every** `mu` in the disk
-//!   ([`crate::verify::mode::prove_mode_disk`], the conditions' degree-2 polynomial in `mu`
+//!   ([`crate::proof::mode_disk::prove_mode_disk`], the conditions' degree-2 polynomial in `mu`
 //!   bounded over the disk), never only at the centre. The block is formed exactly from the
 //!   gains `eta1`, `eta2`: the fleet's when the certificate is bound to its input, otherwise
 //!   the gains the stored E and F were built with (recovered from them and checked bit for bit:
 //!   internal consistency only, and the run says so);
 //! - every other block (`full`, `component`, `velocity`, `states`) is a plain delay system whose
-//!   stored E and F are proven as they are ([`crate::verify::prove`]); binding them to the fleet
+//!   stored E and F are proven as they are ([`crate::proof::prove`]); binding them to the fleet
 //!   is [`super::bind`]'s job.
 //!
 //! A proof counts only with a positive proven margin.
 
 use num_complex::Complex64 as C64;
 
-use crate::criteria::{Criterion, Unknowns};
+use crate::conditions::Unknowns;
+use crate::criteria::Criterion;
 use crate::model::DelaySystem;
+use crate::proof::mode_disk::ModeDisk;
+use crate::proof::{Proof, ProofOutcome, VerifyError};
 use crate::report::{BlockCertificate, BlockKind};
-use crate::structure::blocks::disk_system;
-use crate::verify::mode::{prove_mode_disk, ModeDisk};
-use crate::verify::{prove, Proof, ProofOutcome, VerifyError};
+use crate::structure::factors::disk_system;
 
 /// Ship names shown for a component before the list is shortened.
 const NAMED_SHIPS: usize = 4;
@@ -174,7 +175,7 @@ pub(super) fn prove_block(
                 radius: *radius,
                 real: *real,
             };
-            prove_mode_disk(criterion, &disk, at, unknowns)?
+            criterion.prove_mode_disk(&disk, at, unknowns)?
         }
         BlockKind::Velocity { b, .. } => {
             if !(b.is_finite() && *b > 0.0) {
@@ -182,10 +183,10 @@ pub(super) fn prove_block(
                     "part.b = {b}: the consensus velocity block is that of a pinned root, b > 0"
                 ));
             }
-            prove(criterion, sys, at, unknowns)?
+            criterion.prove(sys, at, unknowns)?
         }
         BlockKind::Full | BlockKind::Component { .. } | BlockKind::States { .. } => {
-            prove(criterion, sys, at, unknowns)?
+            criterion.prove(sys, at, unknowns)?
         }
     };
     match outcome {
