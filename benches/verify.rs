@@ -10,8 +10,9 @@
 use std::time::Instant;
 
 use delaycert::conditions::Unknowns;
-use delaycert::criteria::eq66::lmi::{self as eq66, Eq66Outcome, Eq66Settings};
+use delaycert::criteria::eq66::lmi::{self as eq66, Eq66Outcome};
 use delaycert::criteria::eq66::Eq66;
+use delaycert::criteria::settings::LmiSettings;
 use delaycert::criteria::Criterion;
 use delaycert::model::closed_loop::closed_loop;
 use delaycert::model::{Fleet, Formulation};
@@ -40,7 +41,7 @@ fn main() {
         let mut tau = 0.8;
         let (sol, solve_ms) = loop {
             let t0 = Instant::now();
-            let out = eq66::solve(&sys, tau, &Eq66Settings::default());
+            let out = eq66::solve(&sys, tau, &LmiSettings::eq66());
             let ms = t0.elapsed().as_secs_f64() * 1e3;
             match out {
                 Eq66Outcome::Feasible(s) => break (s, ms),

@@ -48,8 +48,8 @@ pub use estimate::{estimate, estimate_strict, format_bytes, Estimate};
 pub use expr::{MatExpr, ScalarExpr, ScalarVar, SymVar};
 pub use problem::{BlockMatrix, LmiId, Problem, Sense};
 pub use solve::{
-    solve, strictly_feasible, InconclusiveReason, InfeasibilityKind, KktSolver, Outcome, Solution,
-    SolveInfo, SolverSettings, StrictOutcome, StrictSettings, Verbosity,
+    solve, strictly_feasible, InconclusiveReason, InfeasibilityKind, Interrupt, KktSolver, Outcome,
+    Solution, SolveInfo, SolverSettings, Status, StrictOutcome, StrictSettings, Verbosity, SOLVER,
 };
 
 /// Make sure the BLAS/LAPACK symbols are linked (see the `backend` module); a no-op with the

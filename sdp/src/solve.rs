@@ -9,6 +9,101 @@ use crate::problem::{BlockMatrix, Problem};
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, SolverStatus};
 use faer::Mat;
+use std::fmt;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+
+/// The solver and the version this crate is built against (its `Cargo.toml` pins the same;
+/// a test checks that the two agree), for the settings written into reports.
+pub const SOLVER: &str = "clarabel 0.11";
+
+/// A flag that stops a solve in progress when set: Clarabel checks it once per interior-point
+/// iteration (its termination callback), and the solve ends as [`Status::Interrupted`]. The
+/// application sets it on Ctrl-C; two settings are equal when they share the same flag.
+#[derive(Clone, Debug)]
+pub struct Interrupt(pub Arc<AtomicBool>);
+
+impl Interrupt {
+    /// True once the flag is set.
+    pub fn is_set(&self) -> bool {
+        self.0.load(Ordering::Relaxed)
+    }
+}
+
+impl PartialEq for Interrupt {
+    fn eq(&self, other: &Interrupt) -> bool {
+        Arc::ptr_eq(&self.0, &other.0)
+    }
+}
+
+/// How a solve ended: Clarabel's `SolverStatus`, named in this crate's words (shown with
+/// [`fmt::Display`] in messages, never as debug output).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Status {
+    /// Not solved yet.
+    Unsolved,
+    /// Solved to the requested tolerances.
+    Solved,
+    /// A certificate of primal infeasibility.
+    PrimalInfeasible,
+    /// A certificate of dual infeasibility (the objective is unbounded).
+    DualInfeasible,
+    /// Solved to reduced accuracy.
+    AlmostSolved,
+    /// A primal infeasibility certificate of reduced accuracy.
+    AlmostPrimalInfeasible,
+    /// A dual infeasibility certificate of reduced accuracy.
+    AlmostDualInfeasible,
+    /// The iteration limit was reached.
+    MaxIterations,
+    /// The time limit was reached.
+    MaxTime,
+    /// A numerical error (a failed factorisation).
+    NumericalError,
+    /// The iterates stopped improving.
+    InsufficientProgress,
+    /// Stopped by [`SolverSettings::interrupt`].
+    Interrupted,
+}
+
+impl Status {
+    fn of(s: SolverStatus) -> Status {
+        match s {
+            SolverStatus::Unsolved => Status::Unsolved,
+            SolverStatus::Solved => Status::Solved,
+            SolverStatus::PrimalInfeasible => Status::PrimalInfeasible,
+            SolverStatus::DualInfeasible => Status::DualInfeasible,
+            SolverStatus::AlmostSolved => Status::AlmostSolved,
+            SolverStatus::AlmostPrimalInfeasible => Status::AlmostPrimalInfeasible,
+            SolverStatus::AlmostDualInfeasible => Status::AlmostDualInfeasible,
+            SolverStatus::MaxIterations => Status::MaxIterations,
+            SolverStatus::MaxTime => Status::MaxTime,
+            SolverStatus::NumericalError => Status::NumericalError,
+            SolverStatus::InsufficientProgress => Status::InsufficientProgress,
+            SolverStatus::CallbackTerminated => Status::Interrupted,
+        }
+    }
+}
+
+impl fmt::Display for Status {
+    /// The names Clarabel uses (`NumericalError`), which its documentation explains.
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(match self {
+            Status::Unsolved => "Unsolved",
+            Status::Solved => "Solved",
+            Status::PrimalInfeasible => "PrimalInfeasible",
+            Status::DualInfeasible => "DualInfeasible",
+            Status::AlmostSolved => "AlmostSolved",
+            Status::AlmostPrimalInfeasible => "AlmostPrimalInfeasible",
+            Status::AlmostDualInfeasible => "AlmostDualInfeasible",
+            Status::MaxIterations => "MaxIterations",
+            Status::MaxTime => "MaxTime",
+            Status::NumericalError => "NumericalError",
+            Status::InsufficientProgress => "InsufficientProgress",
+            Status::Interrupted => "Interrupted",
+        })
+    }
+}
 
 /// Sparse factorisation used for Clarabel's KKT systems.
 ///
@@ -78,6 +173,8 @@ pub struct SolverSettings {
     /// this many bytes. Default `None`: no limit at this level (the application sets one
     /// from the machine's memory).
     pub max_memory_bytes: Option<u64>,
+    /// Stop the solve at the next iteration once this flag is set. Default none.
+    pub interrupt: Option<Interrupt>,
 }
 
 impl Default for SolverSettings {
@@ -94,6 +191,7 @@ impl Default for SolverSettings {
             chordal_decomposition: true,
             verbosity: Verbosity::Quiet,
             max_memory_bytes: None,
+            interrupt: None,
         }
     }
 }
@@ -173,8 +271,8 @@ impl SolverSettings {
 /// Solver statistics of one solve.
 #[derive(Clone, Debug)]
 pub struct SolveInfo {
-    /// Clarabel's status, by name.
-    pub status: String,
+    /// How the solve ended.
+    pub status: Status,
     /// Interior-point iterations.
     pub iterations: u32,
     /// Clarabel's own solve time in seconds (excludes this crate's assembly).
@@ -259,6 +357,8 @@ pub enum InconclusiveReason {
     MaxTime,
     /// Numerical error or lack of progress.
     Numerical,
+    /// Stopped by [`SolverSettings::interrupt`].
+    Interrupted,
 }
 
 /// The typed outcome of one solve.
@@ -305,6 +405,9 @@ fn run(p: &Problem, settings: &SolverSettings) -> Result<(Outcome, Lowered), Sdp
             Box::new(std::io::stderr()),
         ),
     }
+    if let Some(flag) = settings.interrupt.clone() {
+        solver.set_termination_callback(move |_| flag.is_set());
+    }
     solver.solve();
     let log = if settings.verbosity == Verbosity::Capture {
         clarabel::io::ConfigurablePrintTarget::get_print_buffer(&mut solver).unwrap_or_default()
@@ -313,7 +416,7 @@ fn run(p: &Problem, settings: &SolverSettings) -> Result<(Outcome, Lowered), Sdp
     };
     let sol = &solver.solution;
     let info = SolveInfo {
-        status: format!("{:?}", sol.status),
+        status: Status::of(sol.status),
         iterations: sol.iterations,
         solve_time: sol.solve_time,
         assembly_time,
@@ -352,9 +455,9 @@ fn run(p: &Problem, settings: &SolverSettings) -> Result<(Outcome, Lowered), Sdp
         }
         SolverStatus::MaxIterations => inconclusive(InconclusiveReason::MaxIterations),
         SolverStatus::MaxTime => inconclusive(InconclusiveReason::MaxTime),
+        SolverStatus::CallbackTerminated => inconclusive(InconclusiveReason::Interrupted),
         SolverStatus::NumericalError
         | SolverStatus::InsufficientProgress
-        | SolverStatus::CallbackTerminated
         | SolverStatus::Unsolved => inconclusive(InconclusiveReason::Numerical),
     };
     Ok((outcome, low))

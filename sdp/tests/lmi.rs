@@ -401,3 +401,45 @@ fn lyapunov_6x6_goes_through_the_blas_backend_and_residuals_hold() {
         StrictOutcome::NotStrictlyFeasible { .. }
     ));
 }
+
+#[test]
+fn a_set_interrupt_stops_the_solve_as_interrupted() {
+    let a = mat![[-1.0, 5.0, 0.0], [0.0, -2.0, 3.0], [0.0, 0.0, -0.5]];
+    let (p, _, _) = lyapunov(&a);
+    let flag = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(true));
+    let settings = SolverSettings {
+        interrupt: Some(Interrupt(flag)),
+        ..SolverSettings::default()
+    };
+    match solve(&p, &settings).unwrap() {
+        Outcome::Inconclusive { reason, last } => {
+            assert_eq!(reason, InconclusiveReason::Interrupted);
+            assert_eq!(last.info.status, Status::Interrupted);
+            assert_eq!(last.info.status.to_string(), "Interrupted");
+        }
+        other => panic!("expected an interrupted solve, got {other:?}"),
+    }
+    // Unset, the same problem solves.
+    let flag = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+    let settings = SolverSettings {
+        interrupt: Some(Interrupt(flag)),
+        ..SolverSettings::default()
+    };
+    assert!(matches!(solve(&p, &settings).unwrap(), Outcome::Solved(_)));
+}
+
+#[test]
+fn the_solver_named_in_reports_is_the_one_cargo_toml_pins() {
+    let toml = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/Cargo.toml"))
+        .expect("sdp/Cargo.toml");
+    let line = toml
+        .lines()
+        .find(|l| l.starts_with("clarabel"))
+        .expect("a clarabel dependency");
+    let (name, version) = SOLVER.split_once(' ').expect("`name version`");
+    assert_eq!(name, "clarabel");
+    assert!(
+        line.contains(&format!("version = \"{version}\"")),
+        "sdp/Cargo.toml pins `{line}` but SOLVER says {SOLVER}"
+    );
+}

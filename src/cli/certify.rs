@@ -147,7 +147,7 @@ impl CertifyArgs {
                 threshold: self.strictness,
                 verbose: self.verbose,
                 max_memory: Some(self.memory_limit()? / self.parallel.max(1) as u64),
-                deadline: None,
+                ..SdpOptions::default()
             },
             search: SearchSettings {
                 tolerance: self.tolerance,
@@ -488,8 +488,8 @@ fn ladder_text(l: &delaycert::pipeline::ladder::Ladder) -> String {
     };
     let _ = writeln!(
         s,
-        "  ladder       best for {} delays: {target}, budget {} s, {:.1} s in all",
-        l.class, l.budget, l.seconds
+        "  ladder       best for {} delays: {target}, budget {} s",
+        l.class, l.budget
     );
     let _ = writeln!(
         s,
@@ -516,6 +516,24 @@ fn ladder_text(l: &delaycert::pipeline::ladder::Ladder) -> String {
             rung.spec, certified, ratio, rung.solves, rung.seconds,
         );
     }
+    if let Some(o) = l.others {
+        let kept = l
+            .best
+            .map_or("the strongest rung", |i| l.rungs[i].spec.as_str());
+        let _ = writeln!(
+            s,
+            "               the other {} blocks with {kept}: {}, {:.2} s",
+            o.blocks,
+            solves(o.solves),
+            o.seconds
+        );
+    }
+    let _ = writeln!(
+        s,
+        "               in all: {}, {:.2} s",
+        solves(l.solves()),
+        l.seconds
+    );
     s
 }
 
@@ -714,9 +732,9 @@ mod tests {
             f: faer::mat![[-1.0, 0.0], [-1.0, -1.0]],
             formulation: Formulation::General,
         };
-        let settings = delaycert::criteria::lkf::SdpSettings {
+        let settings = delaycert::criteria::settings::LmiSettings {
             max_iter: 1,
-            ..Default::default()
+            ..delaycert::criteria::settings::LmiSettings::lkf()
         };
         let bl = delaycert::criteria::bessel_legendre::BesselLegendre::new(
             8,

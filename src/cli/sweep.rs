@@ -268,7 +268,7 @@ fn request(args: &SweepArgs) -> Result<SweepRequest, CliError> {
             jobs,
             args.parallel,
         )?),
-        deadline: None,
+        ..SdpOptions::default()
     };
     base.search = SearchSettings {
         tolerance: args.tolerance,

@@ -78,7 +78,8 @@
 
 use faer::Mat;
 
-use super::lkf::{self, Coef, Kind, Layout, Lmi, SdpSettings, Term, Theorem, Unknown};
+use super::lkf::{self, Coef, Kind, Layout, Lmi, Term, Theorem, Unknown};
+use super::settings::LmiSettings;
 use super::{BuildContext, Coverage, Criterion, CriterionError, Registration, SolveOutcome};
 use crate::conditions::{Condition, ExactSystem, Sense, ShapeError, Unknowns};
 use crate::model::DelaySystem;
@@ -136,7 +137,7 @@ fn build(arg: &str, context: &BuildContext) -> Result<Box<dyn Criterion>, Criter
     Ok(Box::new(BesselLegendre::new(
         order,
         Family::Hierarchy,
-        SdpSettings::from_options(&context.sdp),
+        LmiSettings::lkf().with_options(&context.sdp),
     )))
 }
 
@@ -173,12 +174,12 @@ pub struct BesselLegendre {
     /// The name it runs under.
     pub family: Family,
     /// Solver settings of the first attempt.
-    pub settings: SdpSettings,
+    pub settings: LmiSettings,
 }
 
 impl BesselLegendre {
     /// The interval form of order `order` (clamped to [`MAX_ORDER`]).
-    pub fn new(order: usize, family: Family, settings: SdpSettings) -> BesselLegendre {
+    pub fn new(order: usize, family: Family, settings: LmiSettings) -> BesselLegendre {
         BesselLegendre {
             order: order.min(MAX_ORDER),
             ends: Ends::Interval,
@@ -191,7 +192,7 @@ impl BesselLegendre {
     pub fn point(order: usize) -> BesselLegendre {
         BesselLegendre {
             ends: Ends::Point,
-            ..BesselLegendre::new(order, Family::Hierarchy, SdpSettings::default())
+            ..BesselLegendre::new(order, Family::Hierarchy, LmiSettings::lkf())
         }
     }
 

@@ -26,7 +26,7 @@ use rayon::prelude::*;
 
 use super::ksection::{ProbeResult, SearchOutcome, SearchSettings};
 use super::proven_search::{
-    certify_as, probe_as, Certification, KnownBound, Rejection, Stop, Target,
+    certify_as, probe_as, Certification, KnownBound, Refusal, Rejection, Stop, Target,
 };
 use super::Criterion;
 use crate::model::DelaySystem;
@@ -127,7 +127,10 @@ fn single_probe(
         },
         certificate: p.certificate,
         rejections: p.rejection.into_iter().collect::<Vec<Rejection>>(),
-        refused: p.refused.map(|r| vec![(tau, r)]).unwrap_or_default(),
+        refused: p
+            .refused
+            .map(|reason| vec![Refusal { delay: tau, reason }])
+            .unwrap_or_default(),
     }
 }
 

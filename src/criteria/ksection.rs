@@ -36,6 +36,18 @@ pub enum ProbeResult {
     Stopped,
 }
 
+impl ProbeResult {
+    /// The outcome in words, for progress lines (`certified (solver margin 1.2e-3)`).
+    pub fn describe(&self) -> String {
+        match self {
+            ProbeResult::Proven { margin } => format!("certified (solver margin {margin:.3e})"),
+            ProbeResult::NotCertified { .. } => "not certified".to_string(),
+            ProbeResult::Inconclusive { detail } => format!("inconclusive ({detail})"),
+            ProbeResult::Stopped => "stopped".to_string(),
+        }
+    }
+}
+
 /// Settings of the bracket search.
 #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -95,6 +107,20 @@ pub struct SearchOutcome {
 }
 
 impl SearchOutcome {
+    /// The search of a system unstable without delay: nothing certifiable, decided without a
+    /// probe.
+    pub fn settled_at_zero() -> SearchOutcome {
+        SearchOutcome {
+            lower: 0.0,
+            upper: 0.0,
+            probes: 0,
+            trace: Vec::new(),
+            inconclusive: Vec::new(),
+            converged: true,
+            stopped: false,
+        }
+    }
+
     /// The smallest probed delay that the solver decided is not certifiable (infinity when
     /// none). By monotonicity nothing above it can be certified, so an undecided probe above it
     /// changes no answer. Refused candidates (no margin) and undecided probes do not count.

@@ -26,11 +26,9 @@
 //! (`L^T X R = [L; 0]^T Z [0; R]`). The certificate stores X itself.
 
 use faer::{Mat, Side};
-use sdp::{
-    BlockMatrix, KktSolver, MatExpr, Problem, ScalarExpr, SolverSettings, StrictOutcome,
-    StrictSettings, SymVar, Verbosity,
-};
+use sdp::{BlockMatrix, MatExpr, Problem, ScalarExpr, StrictOutcome, SymVar};
 
+use super::settings::LmiSettings;
 use super::{Solution, SolveOutcome};
 use crate::conditions::{Condition, ExactSystem, Sense, ShapeError, Unknowns};
 use crate::exact::dyadic::Dyadic;
@@ -223,115 +221,6 @@ impl Theorem {
     }
 }
 
-/// Solver settings of the Lyapunov-Krasovskii criteria; every field with its default.
-#[derive(Clone, Debug, PartialEq)]
-pub struct SdpSettings {
-    /// Smallest accepted strictness margin t of the normalised problem (every strict LMI
-    /// shifted by t I, the traces of the positive-definite conditions summing to 1). Default
-    /// 1e-9, the same as eq. 66: a small threshold cannot produce a false certificate because
-    /// every candidate is proven in exact arithmetic before it counts.
-    pub threshold: f64,
-    /// Clarabel duality-gap tolerance (absolute and relative). Default 1e-8.
-    pub tol_gap: f64,
-    /// Clarabel feasibility tolerance. Default 1e-9.
-    pub tol_feas: f64,
-    /// Clarabel iteration limit. Default 200.
-    pub max_iter: u32,
-    /// KKT factorisation. Default faer's supernodal LDL^T (as eq. 66).
-    pub kkt: KktSolver,
-    /// Forward the solver log to stderr. Default false.
-    pub verbose: bool,
-    /// Stop a solve at this instant (the run's `--time-limit`); the solver then reports an
-    /// undecided outcome. Default none.
-    pub deadline: Option<std::time::Instant>,
-    /// Refuse a solve whose estimated peak memory exceeds this many bytes (`--max-memory`,
-    /// divided by the solves run at once). Default none.
-    pub max_memory: Option<u64>,
-}
-
-impl Default for SdpSettings {
-    fn default() -> Self {
-        SdpSettings {
-            threshold: 1e-9,
-            tol_gap: 1e-8,
-            tol_feas: 1e-9,
-            max_iter: 200,
-            kkt: KktSolver::FaerSupernodal,
-            verbose: false,
-            deadline: None,
-            max_memory: None,
-        }
-    }
-}
-
-impl SdpSettings {
-    /// From the user's options (`--strictness`, `--verbose`, the deadline of `--time-limit`,
-    /// `--max-memory`).
-    pub fn from_options(o: &super::SdpOptions) -> SdpSettings {
-        let mut s = SdpSettings::default();
-        if let Some(t) = o.threshold {
-            s.threshold = t;
-        }
-        s.verbose = o.verbose;
-        s.deadline = o.deadline;
-        s.max_memory = o.max_memory;
-        s
-    }
-
-    /// Tighter settings for a retry after an inconclusive solve: tolerances / 10 (not below
-    /// 1e-12), twice the iterations; the threshold is unchanged.
-    pub fn tightened(&self) -> SdpSettings {
-        SdpSettings {
-            tol_gap: (self.tol_gap / 10.0).max(1e-12),
-            tol_feas: (self.tol_feas / 10.0).max(1e-12),
-            max_iter: self.max_iter.saturating_mul(2),
-            ..self.clone()
-        }
-    }
-
-    /// The settings as JSON for the report.
-    pub fn to_json(&self) -> serde_json::Value {
-        serde_json::json!({
-            "threshold": self.threshold,
-            "tol_gap": self.tol_gap,
-            "tol_feas": self.tol_feas,
-            "max_iter": self.max_iter,
-            "kkt": self.kkt.as_str(),
-            "chordal_decomposition": true,
-            "normalisation": "sum of the traces of the positive-definite conditions = 1",
-            "solver": "clarabel 0.11",
-        })
-    }
-
-    /// The `sdp` crate's settings of a strict-feasibility solve (eq. 66 builds its own through
-    /// this too, so that every criterion honours the deadline and the memory limit alike).
-    pub(crate) fn strict(&self) -> StrictSettings {
-        StrictSettings {
-            solver: SolverSettings {
-                tol_gap_abs: self.tol_gap,
-                tol_gap_rel: self.tol_gap,
-                tol_feas: self.tol_feas,
-                max_iter: self.max_iter,
-                kkt: self.kkt,
-                verbosity: if self.verbose {
-                    Verbosity::Stderr
-                } else {
-                    Verbosity::Quiet
-                },
-                time_limit: self.deadline.map_or(f64::INFINITY, |d| {
-                    d.saturating_duration_since(std::time::Instant::now())
-                        .as_secs_f64()
-                        .max(1e-3)
-                }),
-                max_memory_bytes: self.max_memory,
-                ..SolverSettings::default()
-            },
-            threshold: self.threshold,
-            margin_cap: 1.0,
-        }
-    }
-}
-
 /// `[L; 0]` or `[0; R]`: a structure matrix moved into one half of a matrix twice the size.
 fn embed(m: &Mat<f64>, upper: bool) -> Mat<f64> {
     let z = Mat::zeros(m.nrows(), m.ncols());
@@ -422,7 +311,7 @@ fn normalisation(th: &Theorem, vars: &[SymVar]) -> ScalarExpr {
 /// positive-definite conditions summing to 1 ([`normalisation`]), t maximised; the returned
 /// unknowns are re-checked in floating point. `delay` is recorded in the solution; `what` names
 /// the criterion in messages (not the delay: the caller reports it with the outcome).
-pub fn solve(th: &Theorem, settings: &SdpSettings, delay: f64, what: &str) -> SolveOutcome {
+pub fn solve(th: &Theorem, settings: &LmiSettings, delay: f64, what: &str) -> SolveOutcome {
     let mut prob = Problem::new();
     let vars = sdp_vars(th, &mut prob);
     let built = (|| -> Result<(), sdp::SdpError> {
@@ -927,7 +816,7 @@ mod tests {
     #[test]
     fn the_toy_theorem_solves_and_its_certificate_is_proven() {
         let (th, _, _) = toy();
-        match solve(&th, &SdpSettings::default(), 1.0, "toy") {
+        match solve(&th, &LmiSettings::lkf(), 1.0, "toy") {
             SolveOutcome::Feasible(sol) => {
                 let conds = exact_conditions(&th, &sol.unknowns).unwrap();
                 for c in &conds {

@@ -31,6 +31,7 @@ pub mod jensen;
 pub mod ksection;
 pub mod lkf;
 pub mod proven_search;
+pub mod settings;
 pub mod tv;
 pub mod wirtinger;
 
@@ -257,6 +258,9 @@ pub struct SdpOptions {
     /// Cut every solve at this instant (`--time-limit`); not a setting of the result.
     #[serde(skip)]
     pub deadline: Option<std::time::Instant>,
+    /// Stop a solve in progress when this flag is set (Ctrl-C); not a setting of the result.
+    #[serde(skip)]
+    pub interrupt: Option<sdp::Interrupt>,
 }
 
 /// What a criterion is built from: the user's solver options and the delay class asked for.

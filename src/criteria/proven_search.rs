@@ -79,8 +79,61 @@ pub struct Certification {
     pub certificate: Option<ProvenCertificate>,
     /// Solver claims that the exact check refused.
     pub rejections: Vec<Rejection>,
-    /// Probes refused before solving (too large for the memory limit), with the reason.
-    pub refused: Vec<(f64, String)>,
+    /// Probes refused before solving (too large for the memory limit).
+    pub refused: Vec<Refusal>,
+}
+
+/// A probe refused before it was solved (too large for the memory limit).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Refusal {
+    /// Delay probed.
+    pub delay: f64,
+    /// The size, the estimate and the limit, in words.
+    pub reason: String,
+}
+
+/// What the probes of one search found besides its bracket: the best proven certificate, the
+/// solver claims the proof refused and the problems refused before solving. Probes may run on
+/// several threads at once (k-section); the caller keeps it behind a lock.
+#[derive(Clone, Debug, Default)]
+pub struct Findings {
+    best: Option<ProvenCertificate>,
+    rejections: Vec<Rejection>,
+    refused: Vec<Refusal>,
+}
+
+impl Findings {
+    /// Keeps what `probe` (at delay `tau`) found: its certificate if it proves a larger delay
+    /// than the best so far, its rejection, its refusal.
+    pub fn record(&mut self, tau: f64, probe: Probe) {
+        if let Some(c) = probe.certificate {
+            if self
+                .best
+                .as_ref()
+                .is_none_or(|b| b.solution.delay < c.solution.delay)
+            {
+                self.best = Some(c);
+            }
+        }
+        self.rejections.extend(probe.rejection);
+        if let Some(reason) = probe.refused {
+            self.refused.push(Refusal { delay: tau, reason });
+        }
+    }
+
+    /// The certification of `criterion` with the search `search`, its lists sorted by delay
+    /// (threads finish in any order; the report stays deterministic).
+    pub fn into_certification(mut self, criterion: String, search: SearchOutcome) -> Certification {
+        self.rejections.sort_by(|a, b| a.delay.total_cmp(&b.delay));
+        self.refused.sort_by(|a, b| a.delay.total_cmp(&b.delay));
+        Certification {
+            criterion,
+            search,
+            certificate: self.best,
+            rejections: self.rejections,
+            refused: self.refused,
+        }
+    }
 }
 
 impl Certification {
@@ -177,13 +230,7 @@ pub fn certify_as(
     target: &Target,
     progress: &(dyn Fn(usize, f64, &ProbeResult) + Sync),
 ) -> Certification {
-    // Probes may run on several threads at once (k-section): shared state behind a lock.
-    type Found = (
-        Option<ProvenCertificate>,
-        Vec<Rejection>,
-        Vec<(f64, String)>,
-    );
-    let found: Mutex<Found> = Mutex::new((None, Vec::new(), Vec::new()));
+    let found = Mutex::new(Findings::default());
     let count = AtomicUsize::new(0);
     let run = |tau: f64| -> ProbeResult {
         if stop.now() {
@@ -194,50 +241,23 @@ pub fn certify_as(
             // The solve was cut short (or finished after the deadline without a proof).
             return ProbeResult::Stopped;
         }
-        {
-            let mut guard = found.lock().unwrap_or_else(|e| e.into_inner());
-            if let Some(c) = p.certificate {
-                if guard
-                    .0
-                    .as_ref()
-                    .is_none_or(|b| b.solution.delay < c.solution.delay)
-                {
-                    guard.0 = Some(c);
-                }
-            }
-            guard.1.extend(p.rejection);
-            if let Some(r) = p.refused {
-                guard.2.push((tau, r));
-            }
-        }
-        progress(count.fetch_add(1, Ordering::Relaxed) + 1, tau, &p.result);
-        p.result
+        let result = p.result.clone();
+        found
+            .lock()
+            .unwrap_or_else(|e| e.into_inner())
+            .record(tau, p);
+        progress(count.fetch_add(1, Ordering::Relaxed) + 1, tau, &result);
+        result
     };
     let search = match bound {
         KnownBound::ExactMargin(m) => largest_certified_delay(Some(m), settings, run),
         KnownBound::Unbounded => largest_certified_delay(None, settings, run),
-        KnownBound::DelayFreeUnstable => SearchOutcome {
-            lower: 0.0,
-            upper: 0.0,
-            probes: 0,
-            trace: Vec::new(),
-            inconclusive: Vec::new(),
-            converged: true,
-            stopped: false,
-        },
+        KnownBound::DelayFreeUnstable => SearchOutcome::settled_at_zero(),
     };
-    let (certificate, mut rejections, mut refused) =
-        found.into_inner().unwrap_or_else(|e| e.into_inner());
-    // Threads finish in any order; keep the report deterministic.
-    rejections.sort_by(|a, b| a.delay.total_cmp(&b.delay));
-    refused.sort_by(|a, b| a.0.total_cmp(&b.0));
-    Certification {
-        criterion: criterion.spec(),
-        search,
-        certificate,
-        rejections,
-        refused,
-    }
+    found
+        .into_inner()
+        .unwrap_or_else(|e| e.into_inner())
+        .into_certification(criterion.spec(), search)
 }
 
 /// One probe: solve (retrying while inconclusive, up to the criterion's attempts), then prove.

@@ -6,7 +6,8 @@
 use faer::Mat;
 
 use super::bessel_legendre::check_input;
-use super::lkf::{self, SdpSettings, Theorem};
+use super::lkf::{self, Theorem};
+use super::settings::LmiSettings;
 use super::{
     BuildContext, Condition, Coverage, Criterion, CriterionError, DelayClass, ExactSystem,
     ShapeError, SolveOutcome, Unknowns,
@@ -61,12 +62,12 @@ pub struct TimeVarying {
     /// criterion instead, see the registrations).
     pub class: DelayClass,
     /// Solver settings of the first attempt.
-    pub settings: SdpSettings,
+    pub settings: LmiSettings,
 }
 
 impl TimeVarying {
     /// The criterion for `class` (`Constant` is treated as `rate:0`, which contains it).
-    pub fn new(functional: Functional, class: DelayClass, settings: SdpSettings) -> TimeVarying {
+    pub fn new(functional: Functional, class: DelayClass, settings: LmiSettings) -> TimeVarying {
         let class = match class {
             DelayClass::Constant => DelayClass::Rate { mu: 0.0 },
             c => c,

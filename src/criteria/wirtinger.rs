@@ -48,7 +48,8 @@
 use faer::Mat;
 
 use super::bessel_legendre::{BesselLegendre, Family};
-use super::lkf::{self, Coef, Kind, Layout, Lmi, SdpSettings, Term, Theorem, Unknown};
+use super::lkf::{self, Coef, Kind, Layout, Lmi, Term, Theorem, Unknown};
+use super::settings::LmiSettings;
 use super::tv::{class_argument, Functional, TimeVarying};
 use super::{BuildContext, Criterion, CriterionError, DelayClass, Registration};
 use crate::conditions::Sense;
@@ -63,7 +64,7 @@ pub const REGISTRATION: Registration = Registration {
 };
 
 fn build(arg: &str, context: &BuildContext) -> Result<Box<dyn Criterion>, CriterionError> {
-    let settings = SdpSettings::from_options(&context.sdp);
+    let settings = LmiSettings::lkf().with_options(&context.sdp);
     Ok(match class_argument("wirtinger", arg, context)? {
         DelayClass::Constant => Box::new(BesselLegendre::new(1, Family::Wirtinger, settings)),
         class => Box::new(TimeVarying::new(Functional::Wirtinger, class, settings)),

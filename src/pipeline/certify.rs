@@ -12,12 +12,13 @@ use std::time::{Duration, Instant};
 
 use super::decomposed::{self, Planned};
 use super::ladder::{self, Ladder};
+use super::verdict::{self, VerdictFacts};
 use super::{load, LoadRequest, Loaded, PipelineError, Progress, ProgressEvent};
 use crate::criteria::block_search::{
     certify_blocks, certify_blocks_from, likely_binding, BlocksCertification,
 };
 use crate::criteria::ksection::{ProbeResult, SearchSettings};
-use crate::criteria::proven_search::{probe_as, KnownBound, Stop};
+use crate::criteria::proven_search::{probe_as, KnownBound, Refusal, Stop};
 use crate::criteria::{BuildContext, Coverage, CriterionError, DelayClass, Registry, SdpOptions};
 use crate::model::{DelaySystem, Formulation, Plant};
 use crate::report::{
@@ -216,6 +217,7 @@ pub fn certify_with(
     };
     let mut sdp = request.sdp.clone();
     sdp.deadline = stop.deadline;
+    sdp.interrupt = stop.flag.clone().map(sdp::Interrupt);
     let context = BuildContext {
         sdp,
         delay_class: request.delay_class,
@@ -317,19 +319,21 @@ pub fn certify_with(
             .blocks
             .iter()
             .enumerate()
-            .filter(|(_, b)| full_lmi_memory_lower_bound(b.dim()) > limit as f64)
+            .filter(|(_, b)| full_lmi_memory(b.dim()).1 > limit as f64)
             .max_by_key(|(_, b)| b.dim())
         {
-            let need = full_lmi_memory_lower_bound(b.dim());
+            let (curve, floor) = full_lmi_memory(b.dim());
             return Err(PipelineError::Resource {
                 what: "--max-memory".into(),
                 message: format!(
-                    "block {k} ({}): one LMI over {} states needs an estimated {} of memory at \
-                     least (eq. 66 measured 10.3 GiB at 81 states, growing as N^4), above the limit of {} for \
+                    "block {k} ({}): one LMI over {} states needs an estimated {} of memory (eq. 66's \
+                     measured peak, 169 MiB at 31 states and 10.3 GiB at 81, extrapolated) and at \
+                     least {} whatever its structure, above the limit of {} for \
                      one solve (--max-memory divided by the {} solves run at once, --parallel); {}",
                     decomposed::describe(b, &structure, plant),
                     b.dim(),
-                    sdp::format_bytes(need as u64),
+                    sdp::format_bytes(curve as u64),
+                    sdp::format_bytes(floor as u64),
                     sdp::format_bytes(limit),
                     request.search.parallel,
                     too_large_advice(request, matches!(b.part, crate::structure::Part::Component { .. })),
@@ -338,17 +342,11 @@ pub fn certify_with(
         }
     }
     let on_probe = |block: usize, count: usize, delay: f64, r: &ProbeResult| {
-        let outcome = match r {
-            ProbeResult::Proven { margin } => format!("certified (solver margin {margin:.3e})"),
-            ProbeResult::NotCertified { .. } => "not certified".to_string(),
-            ProbeResult::Inconclusive { detail } => format!("inconclusive ({detail})"),
-            ProbeResult::Stopped => "stopped".to_string(),
-        };
         progress(&ProgressEvent::Solve {
             count,
             block,
             delay,
-            outcome,
+            outcome: r.describe(),
         });
     };
     let (criterion, certification, ladder) = match single {
@@ -374,28 +372,45 @@ pub fn certify_with(
             let first = &block_list[f];
             let climb = ladder::climb_with(
                 &|c, tau| probe_as(first.system, c, tau, &first.target),
-                registry,
-                &context,
-                first.bound,
-                &request.search,
-                request.budget,
+                &ladder::ClimbSettings {
+                    registry,
+                    context: &context,
+                    bound: first.bound,
+                    search: &request.search,
+                    budget: request.budget,
+                    stop: &stop,
+                },
                 progress,
             )
             .map_err(|e| PipelineError::request("--criterion", e.to_string()))?;
-            let kept = climb.certification.clone();
-            let c = if block_list.len() == 1 {
+            let mut ladder = climb.ladder;
+            let kept = climb.certification;
+            let mut c = if block_list.len() == 1 {
                 BlocksCertification::single(kept)
             } else {
-                certify_blocks_from(
+                let t = Instant::now();
+                let climbed = kept.search.probes;
+                let c = certify_blocks_from(
                     &block_list,
                     climb.criterion.as_ref(),
                     &request.search,
                     &stop,
                     &|_, _| kept.clone(),
                     &on_probe,
-                )
+                );
+                let others = ladder::OtherBlocks {
+                    blocks: block_list.len() - 1,
+                    solves: c.solves.saturating_sub(climbed),
+                    seconds: t.elapsed().as_secs_f64(),
+                };
+                ladder.seconds += others.seconds;
+                ladder.others = Some(others);
+                c
             };
-            (climb.criterion, c, Some(climb.ladder))
+            // The run's solves are the whole ladder's and the other blocks' (the report's
+            // `search.solves`, the certified line and the ladder table say the same).
+            c.solves = ladder.solves();
+            (climb.criterion, c, Some(ladder))
         }
     };
     let coverage = criterion.coverage();
@@ -415,7 +430,7 @@ pub fn certify_with(
     });
     let certify_ms = ms(t1);
     let certified = certification.certified;
-    if let Some((k, (_, why))) = certification
+    if let Some((k, Refusal { reason: why, .. })) = certification
         .blocks
         .iter()
         .enumerate()
@@ -542,24 +557,14 @@ pub fn certify_with(
         delay: d,
         met: certified >= d,
     });
-    let undecided_below = |d: f64| !undecided(&certification, d).is_empty();
-    let verdict = match &requirement {
-        // Stopped early: a met requirement stands (a proof is a proof); a missed one might have
-        // been met by a longer search.
-        Some(r) if !r.met && stopped.is_some() => Verdict::Inconclusive,
-        None if certified <= 0.0 && stopped.is_some() => Verdict::Inconclusive,
-        Some(r) if !r.met && undecided_below(r.delay) => Verdict::Inconclusive,
-        Some(r) if !r.met && certified > 0.0 => Verdict::RequirementNotMet,
-        Some(r) if !r.met => Verdict::NotCertified,
-        _ if certified <= 0.0 && undecided_below(f64::INFINITY) => Verdict::Inconclusive,
-        // Stability without delay undecided and nothing proven (a certificate would have
-        // settled it: it proves every delay in [0, h], 0 included).
-        _ if certified <= 0.0 && matches!(delay_free, DelayFreeStability::Inconclusive { .. }) => {
-            Verdict::Inconclusive
-        }
-        _ if certified <= 0.0 => Verdict::NotCertified,
-        _ => Verdict::Certified,
-    };
+    let bounds: Vec<KnownBound> = planned.iter().map(|p| p.bound).collect();
+    let verdict = verdict::verdict(&VerdictFacts::of(
+        &certification,
+        &bounds,
+        required,
+        stopped.is_some(),
+        matches!(delay_free, DelayFreeStability::Inconclusive { .. }),
+    ));
     Ok(CertifyRun {
         request: request.clone(),
         criterion: CriterionInfo {
@@ -669,14 +674,24 @@ fn validate(request: &CertifyRequest) -> Result<(), PipelineError> {
     Ok(())
 }
 
-/// Smallest memory a full Lyapunov-Krasovskii LMI over `n` states can take, bytes: a quarter of
-/// eq. 66's measured peak (169 MB at 31 states, growing as `n^4`: 10.3 GiB measured at 81,
-/// `sdp/README.md`), so that it never exceeds what a solve really takes (every other criterion
-/// is larger than eq. 66 at the same size). Checked before a problem is even built: building
-/// the SDP of a 2,000-state block alone took minutes and gigabytes before the solver's own
-/// estimate could refuse it.
-pub fn full_lmi_memory_lower_bound(n: usize) -> f64 {
-    169.0e6 / 4.0 * (n as f64 / 31.0).powi(4)
+/// eq. 66's measured peak memory (`sdp/README.md`, faer KKT, chordal decomposition on): 169.0 MiB
+/// at 31 states and 10,548 MiB at 81, the two ends of the measured table.
+const MEASURED_PEAK: [(f64, f64); 2] = [(31.0, 169.0 * MIB), (81.0, 10548.2 * MIB)];
+const MIB: f64 = 1024.0 * 1024.0;
+
+/// The memory a full Lyapunov-Krasovskii LMI over `n` states takes, bytes: `(curve, floor)`.
+/// `curve` is eq. 66's measured peak extrapolated through the two measured ends as a power of
+/// `n` (exponent 4.3 from those points; the unknowns grow as `n^2`, the KKT factor as their
+/// square); `floor` is a quarter of it, a lower bound for any structure and any criterion (every
+/// other criterion is larger than eq. 66 at the same size; a quarter allows for sparser systems
+/// than the measured rings). Both grow with `n`, so a larger block never gets a smaller figure.
+/// Checked before a problem is even built: building the SDP of a 2,000-state block alone took
+/// minutes and gigabytes before the solver's own estimate could refuse it.
+pub fn full_lmi_memory(n: usize) -> (f64, f64) {
+    let [(n0, m0), (n1, m1)] = MEASURED_PEAK;
+    let exponent = (m1 / m0).ln() / (n1 / n0).ln();
+    let curve = m0 * (n as f64 / n0).powf(exponent);
+    (curve, curve / 4.0)
 }
 
 /// What to do when a block is too large for one LMI, for the refusal message.
@@ -853,6 +868,29 @@ impl Report {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The reproducer `msg-ring60-memory-estimate-below-its-own-measurement.json`: the refusal
+    /// for 119 states said "8.5 GiB ... (eq. 66 measured 10.3 GiB at 81 states)". The figures
+    /// now pass through the measurements and grow with the size.
+    #[test]
+    fn the_memory_figures_grow_with_the_size_and_meet_the_measurements() {
+        let (c31, f31) = full_lmi_memory(31);
+        let (c81, _) = full_lmi_memory(81);
+        assert!((c31 / (169.0 * MIB) - 1.0).abs() < 1e-9);
+        assert!((c81 / (10548.2 * MIB) - 1.0).abs() < 1e-9);
+        assert_eq!(f31, c31 / 4.0);
+        let mut last = (0.0, 0.0);
+        for n in 1..400 {
+            let m = full_lmi_memory(n);
+            assert!(m.0 > last.0 && m.1 > last.1, "not increasing at {n}");
+            last = m;
+        }
+        let (c119, _) = full_lmi_memory(119);
+        assert!(
+            c119 > c81,
+            "119 states: {c119} below the 81-state measurement {c81}"
+        );
+    }
 
     /// The whole job without the command line, on the paper's Fig. 2 fleet (eta1 = 0.73,
     /// eta2 = 1.02, b = 0.8): eq. 66 certifies about 1.77 s (independent CVXPY + Clarabel

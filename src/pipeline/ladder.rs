@@ -15,10 +15,11 @@
 //! the ladder stops at the first rung that proves `--max-delay`.
 //!
 //! Every certificate is proven in exact arithmetic ([`crate::criteria::proven_search::probe`]), so the
-//! ladder can only choose among proofs. The budget is checked before each solve; a solve that
-//! has started runs to its end, so the ladder can overrun the budget by one solve. A report made
-//! with a budget depends on the machine's speed (a slower machine may stop lower); everything
-//! else in it stays deterministic.
+//! ladder can only choose among proofs. The budget is a hard limit: every solve of the climb gets
+//! the budget's end as its time limit, so a solve in progress when it runs out is stopped (and
+//! decides nothing); the climb then keeps its strongest proof. The run's `--time-limit` and
+//! Ctrl-C stop it the same way. A report made with a budget depends on the machine's speed (a
+//! slower machine may stop lower); everything else in it stays deterministic.
 
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Mutex;
@@ -28,9 +29,7 @@ use crate::criteria::bessel_legendre::MAX_ORDER;
 use crate::criteria::ksection::{
     largest_certified_delay, ProbeResult, SearchOutcome, SearchSettings,
 };
-use crate::criteria::proven_search::{
-    probe, Certification, KnownBound, Probe, ProvenCertificate, Rejection,
-};
+use crate::criteria::proven_search::{probe, Certification, Findings, KnownBound, Probe, Stop};
 use crate::criteria::{BuildContext, Coverage, Criterion, CriterionError, DelayClass, Registry};
 use crate::model::DelaySystem;
 
@@ -54,9 +53,6 @@ pub const GOAL_RATIO: f64 = 0.9999;
 
 /// Default time budget of the ladder, seconds (`--budget`).
 pub const DEFAULT_BUDGET: f64 = 60.0;
-
-/// Marks a probe the budget stopped before it was solved.
-const BUDGET_DETAIL: &str = "time budget exhausted before this solve";
 
 /// The rungs for a delay class, weakest first.
 pub fn rungs(class: DelayClass) -> Vec<String> {
@@ -82,6 +78,10 @@ pub enum RungEnd {
     /// Its SDP was refused by `--max-memory` before it was built: the ladder stops, since every
     /// higher rung is larger.
     TooLarge,
+    /// The run's time limit or an interrupt (Ctrl-C) stopped it.
+    Stopped,
+    /// Not started: the run was stopped (time limit, interrupt).
+    NotStartedStopped,
 }
 
 impl RungEnd {
@@ -93,6 +93,8 @@ impl RungEnd {
             RungEnd::Budget => "stopped by the budget",
             RungEnd::NotStarted => "not started (budget)",
             RungEnd::TooLarge => "too large for --max-memory",
+            RungEnd::Stopped => "stopped (time limit or interrupt)",
+            RungEnd::NotStartedStopped => "not started (stopped)",
         }
     }
 }
@@ -117,6 +119,37 @@ pub struct Rung {
     pub end: RungEnd,
 }
 
+impl Rung {
+    /// A rung the climb did not start (`why`: the budget or a stop).
+    fn not_started(criterion: &dyn Criterion, floor: f64, why: Halt) -> Rung {
+        Rung {
+            spec: criterion.spec(),
+            coverage: criterion.coverage(),
+            certified: 0.0,
+            floor,
+            solves: 0,
+            seconds: 0.0,
+            end: if why == Halt::Stopped {
+                RungEnd::NotStartedStopped
+            } else {
+                RungEnd::NotStarted
+            },
+        }
+    }
+}
+
+/// The blocks of a decomposed fleet checked with the kept criterion after the climb (the climb
+/// runs on the block with the smallest exact margin only).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct OtherBlocks {
+    /// How many blocks.
+    pub blocks: usize,
+    /// Their solves.
+    pub solves: usize,
+    /// Their wall time, seconds.
+    pub seconds: f64,
+}
+
 /// A finished climb, for reports and renderers.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Ladder {
@@ -132,7 +165,9 @@ pub struct Ladder {
     pub rungs: Vec<Rung>,
     /// Index of the rung whose certificate is kept (None when nothing was certified).
     pub best: Option<usize>,
-    /// Wall time of the whole climb, seconds.
+    /// The other blocks, checked with the kept criterion (None undecomposed).
+    pub others: Option<OtherBlocks>,
+    /// Wall time of the climb and of the other blocks' checks, seconds.
     pub seconds: f64,
 }
 
@@ -140,6 +175,11 @@ impl Ladder {
     /// Certified / exact for a rung (None without a finite exact margin).
     pub fn ratio(&self, rung: &Rung) -> Option<f64> {
         self.exact.map(|t| rung.certified / t)
+    }
+
+    /// Every solve of the run's search: the rungs' and the other blocks'.
+    pub fn solves(&self) -> usize {
+        self.rungs.iter().map(|r| r.solves).sum::<usize>() + self.others.map_or(0, |o| o.solves)
     }
 
     /// The best certified delay (0 when none).
@@ -177,6 +217,10 @@ impl Ladder {
             "ladder": rungs,
             "kept": self.best.map(|i| self.rungs[i].spec.clone()),
             "kept_settings": kept,
+            "other_blocks": self.others.map(|o| serde_json::json!({
+                "blocks": o.blocks,
+                "solves": o.solves,
+            })),
         })
     }
 }
@@ -195,40 +239,75 @@ pub struct Climb {
 /// system, or, for a decomposed fleet, on every block at once (a caller's closure).
 pub type Prober<'a> = &'a (dyn Fn(&dyn Criterion, f64) -> Probe + Sync);
 
+/// What a climb is given besides the probe.
+#[derive(Clone, Copy)]
+pub struct ClimbSettings<'a> {
+    /// Where the rungs' criteria are found.
+    pub registry: &'a Registry,
+    /// The user's solver options and the delay class.
+    pub context: &'a BuildContext,
+    /// What is known of the exact margin (the goal is a fraction of it).
+    pub bound: KnownBound,
+    /// Each rung's bracketing search.
+    pub search: &'a SearchSettings,
+    /// Seconds the climb may take (`--budget`): a hard limit, a solve in progress when it runs
+    /// out is stopped (Clarabel's time limit).
+    pub budget: f64,
+    /// The run's time limit and interrupt (`--time-limit`, Ctrl-C): the climb stops at once and
+    /// keeps its strongest proof.
+    pub stop: &'a Stop,
+}
+
 /// Climbs the ladder of `context.delay_class` for `sys` (module doc). `budget` is in seconds.
 pub fn climb(
     sys: &DelaySystem,
-    registry: &Registry,
-    context: &BuildContext,
-    bound: KnownBound,
-    search: &SearchSettings,
-    budget: f64,
+    settings: &ClimbSettings,
     progress: Progress,
 ) -> Result<Climb, CriterionError> {
     climb_with(
         &|c: &dyn Criterion, tau: f64| probe(sys, c, tau),
-        registry,
-        context,
-        bound,
-        search,
-        budget,
+        settings,
         progress,
     )
+}
+
+/// Why a climb stops before its last rung.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Halt {
+    /// Keep climbing.
+    No,
+    /// The budget ran out.
+    Budget,
+    /// The run's time limit or an interrupt.
+    Stopped,
 }
 
 /// [`climb`] with the probe supplied by the caller (the decomposition probes every block).
 pub fn climb_with(
     prober: Prober,
-    registry: &Registry,
-    context: &BuildContext,
-    bound: KnownBound,
-    search: &SearchSettings,
-    budget: f64,
+    settings: &ClimbSettings,
     progress: Progress,
 ) -> Result<Climb, CriterionError> {
     let start = Instant::now();
-    let deadline = start + Duration::from_secs_f64(budget.clamp(0.0, 1e9));
-    let exact = match bound {
+    let budget_end = start + Duration::from_secs_f64(settings.budget.clamp(0.0, 1e9));
+    // Every solve of the climb ends by the budget's end (or the run's deadline, if sooner).
+    let mut context = settings.context.clone();
+    context.sdp.deadline = Some(
+        settings
+            .stop
+            .deadline
+            .map_or(budget_end, |d| d.min(budget_end)),
+    );
+    let halt = || {
+        if settings.stop.now() {
+            Halt::Stopped
+        } else if Instant::now() >= budget_end {
+            Halt::Budget
+        } else {
+            Halt::No
+        }
+    };
+    let exact = match settings.bound {
         KnownBound::ExactMargin(t) => Some(t),
         _ => None,
     };
@@ -240,36 +319,32 @@ pub fn climb_with(
     let mut floor = 0.0_f64;
     let mut kept: Option<(usize, Box<dyn Criterion>, Certification)> = None;
     let mut last: Option<(Box<dyn Criterion>, Certification)> = None;
+    let mut stopped = false;
     for spec in &specs {
-        let criterion = registry.build(spec, context)?;
+        let criterion = settings.registry.build(spec, &context)?;
         let rung_start = Instant::now();
-        if Instant::now() >= deadline {
-            rungs.push(Rung {
-                spec: criterion.spec(),
-                coverage: criterion.coverage(),
-                certified: 0.0,
-                floor,
-                solves: 0,
-                seconds: 0.0,
-                end: RungEnd::NotStarted,
-            });
+        let why = halt();
+        if why != Halt::No {
+            stopped |= why == Halt::Stopped;
+            rungs.push(Rung::not_started(criterion.as_ref(), floor, why));
             continue;
         }
         progress(&ProgressEvent::Stage(format!(
             "ladder: {}",
             criterion.spec()
         )));
-        let (certification, end) = run_rung(
+        let rung = RungSearch {
             prober,
-            criterion.as_ref(),
-            bound,
-            search,
+            criterion: criterion.as_ref(),
+            bound: settings.bound,
+            settings: settings.search,
             floor,
             goal,
-            deadline,
-            &count,
-            progress,
-        );
+            halt: &halt,
+            count: &count,
+        };
+        let (certification, end) = run_rung(&rung, progress);
+        stopped |= end == RungEnd::Stopped;
         let certified = certification.certified_delay();
         // A rung refused for memory ends the climb: the rungs above it are larger still.
         let too_large = !certification.refused.is_empty();
@@ -287,8 +362,8 @@ pub fn climb_with(
         let done = end == RungEnd::ReachedTarget
             || too_large
             || target.is_some_and(|t| certified >= t)
-            || (exact.is_none() && certified >= search.max_delay)
-            || bound == KnownBound::DelayFreeUnstable;
+            || (exact.is_none() && certified >= settings.search.max_delay)
+            || settings.bound == KnownBound::DelayFreeUnstable;
         if certified > floor {
             floor = certified;
             kept = Some((index, criterion, certification));
@@ -299,40 +374,40 @@ pub fn climb_with(
             break;
         }
     }
-    // Rungs after a stop are listed as not started only when the budget stopped them; a ladder
-    // that reached its target simply ends.
-    let (best, criterion, certification) = match (kept, last) {
+    let (best, criterion, mut certification) = match (kept, last) {
         (Some((i, c, cert)), _) => (Some(i), c, cert),
         (None, Some((c, cert))) => (None, c, cert),
         (None, None) => {
-            // Every rung was skipped by the budget: report the first, unsearched.
-            let c = registry.build(&specs[0], context)?;
-            let cert = Certification {
-                criterion: c.spec(),
-                search: SearchOutcome {
-                    lower: 0.0,
-                    upper: exact.unwrap_or(search.max_delay),
-                    probes: 0,
-                    trace: Vec::new(),
-                    inconclusive: Vec::new(),
-                    converged: false,
-                    stopped: false,
-                },
-                certificate: None,
-                rejections: Vec::new(),
-                refused: Vec::new(),
+            // Every rung was skipped (budget or stop): report the first, unsearched.
+            let c = settings.registry.build(&specs[0], &context)?;
+            let search = SearchOutcome {
+                lower: 0.0,
+                upper: exact.unwrap_or(settings.search.max_delay),
+                probes: 0,
+                trace: Vec::new(),
+                inconclusive: Vec::new(),
+                converged: false,
+                stopped,
             };
+            let cert = Findings::default().into_certification(c.spec(), search);
             (None, c, cert)
         }
     };
+    certification.search.stopped |= stopped;
+    // The kept criterion goes on to the other blocks of a decomposed fleet: rebuilt with the
+    // run's own limits, not with the climb's budget.
+    let criterion = settings
+        .registry
+        .build(&criterion.spec(), settings.context)?;
     Ok(Climb {
         ladder: Ladder {
             class: context.delay_class,
             exact,
             target_ratio: TARGET_RATIO,
-            budget,
+            budget: settings.budget,
             rungs,
             best,
+            others: None,
             seconds: start.elapsed().as_secs_f64(),
         },
         criterion,
@@ -340,171 +415,142 @@ pub fn climb_with(
     })
 }
 
+/// One rung's search, as [`run_rung`] runs it.
+struct RungSearch<'a> {
+    prober: Prober<'a>,
+    criterion: &'a dyn Criterion,
+    bound: KnownBound,
+    settings: &'a SearchSettings,
+    /// The best delay proven by the rungs below (not probed again).
+    floor: f64,
+    /// The goal probed first (a fraction of the exact margin), when known.
+    goal: Option<f64>,
+    /// Whether the climb must end now, and why.
+    halt: &'a (dyn Fn() -> Halt + Sync),
+    /// Solves of the whole climb, for progress lines.
+    count: &'a AtomicUsize,
+}
+
 /// One rung: the goal first, then the bracket between the floor and the goal. Probes at or
 /// below the floor are not solved (the floor is proven by a lower rung, and this rung proves at
-/// least as much); they, and probes the budget stopped, are left out of the returned search.
-#[allow(clippy::too_many_arguments)]
-fn run_rung(
-    prober: Prober,
-    criterion: &dyn Criterion,
-    bound: KnownBound,
-    settings: &SearchSettings,
-    floor: f64,
-    goal: Option<f64>,
-    deadline: Instant,
-    count: &AtomicUsize,
-    progress: Progress,
-) -> (Certification, RungEnd) {
-    if bound == KnownBound::DelayFreeUnstable {
+/// least as much); they, and probes the budget or a stop cut, are left out of the returned
+/// search.
+fn run_rung(r: &RungSearch, progress: Progress) -> (Certification, RungEnd) {
+    if r.bound == KnownBound::DelayFreeUnstable {
         // E + F is not Hurwitz: no Lyapunov-Krasovskii certificate exists; nothing is solved.
-        return (
-            Certification {
-                criterion: criterion.spec(),
-                search: SearchOutcome {
-                    lower: 0.0,
-                    upper: 0.0,
-                    probes: 0,
-                    trace: Vec::new(),
-                    inconclusive: Vec::new(),
-                    converged: true,
-                    stopped: false,
-                },
-                certificate: None,
-                rejections: Vec::new(),
-                refused: Vec::new(),
-            },
-            RungEnd::Searched,
-        );
+        let c = Findings::default()
+            .into_certification(r.criterion.spec(), SearchOutcome::settled_at_zero());
+        return (c, RungEnd::Searched);
     }
-    type Found = (
-        Option<ProvenCertificate>,
-        Vec<Rejection>,
-        Vec<(f64, String)>,
-    );
-    let found: Mutex<Found> = Mutex::new((None, Vec::new(), Vec::new()));
+    let found = Mutex::new(Findings::default());
+    let halted = Mutex::new(Halt::No);
     let run = |tau: f64| -> ProbeResult {
-        if tau <= floor {
+        if tau <= r.floor {
             return ProbeResult::Proven { margin: 0.0 };
         }
-        if Instant::now() >= deadline {
-            return ProbeResult::Inconclusive {
-                detail: BUDGET_DETAIL.into(),
-            };
+        let why = (r.halt)();
+        if why != Halt::No {
+            *halted.lock().unwrap_or_else(|e| e.into_inner()) = why;
+            return ProbeResult::Stopped;
         }
-        let p = prober(criterion, tau);
-        {
-            let mut g = found.lock().unwrap_or_else(|e| e.into_inner());
-            if let Some(c) = p.certificate {
-                if g.0
-                    .as_ref()
-                    .is_none_or(|b| b.solution.delay < c.solution.delay)
-                {
-                    g.0 = Some(c);
-                }
-            }
-            g.1.extend(p.rejection);
-            if let Some(r) = p.refused {
-                g.2.push((tau, r));
-            }
+        let p = (r.prober)(r.criterion, tau);
+        let why = (r.halt)();
+        if why != Halt::No && p.certificate.is_none() {
+            // The solve was cut by the budget or the stop: it decided nothing.
+            *halted.lock().unwrap_or_else(|e| e.into_inner()) = why;
+            return ProbeResult::Stopped;
         }
-        let n = count.fetch_add(1, Ordering::Relaxed) + 1;
-        let outcome = match &p.result {
-            ProbeResult::Proven { margin } => format!("certified (solver margin {margin:.3e})"),
-            ProbeResult::NotCertified { .. } => "not certified".to_string(),
-            ProbeResult::Inconclusive { detail } => format!("inconclusive ({detail})"),
-            ProbeResult::Stopped => "stopped".to_string(),
-        };
+        let result = p.result.clone();
+        found
+            .lock()
+            .unwrap_or_else(|e| e.into_inner())
+            .record(tau, p);
+        let n = r.count.fetch_add(1, Ordering::Relaxed) + 1;
         progress(&ProgressEvent::Solve {
             count: n,
             block: 0,
             delay: tau,
-            outcome: format!("{}: {outcome}", criterion.spec()),
+            outcome: format!("{}: {}", r.criterion.spec(), result.describe()),
         });
-        p.result
+        result
     };
     let mut trace = Vec::new();
     let mut reached = None;
     let mut goal_undecided = None;
-    if let Some(g) = goal.filter(|g| *g > floor) {
-        let r = run(g);
-        match &r {
+    if let Some(g) = r.goal.filter(|g| *g > r.floor) {
+        let result = run(g);
+        match &result {
             ProbeResult::Proven { .. } => reached = Some(g),
-            ProbeResult::Inconclusive { detail } if detail != BUDGET_DETAIL => {
-                goal_undecided = Some((g, detail.clone()))
-            }
+            ProbeResult::Inconclusive { detail } => goal_undecided = Some((g, detail.clone())),
             _ => {}
         }
-        trace.push((g, r));
+        trace.push((g, result));
     }
     let mut search = match reached {
         Some(g) => SearchOutcome {
             lower: g,
-            upper: bound_value(bound, settings),
+            upper: bound_value(r.bound, r.settings),
             probes: 1,
             trace: Vec::new(),
             inconclusive: Vec::new(),
             converged: false,
             stopped: false,
         },
+        None if *halted.lock().unwrap_or_else(|e| e.into_inner()) != Halt::No => SearchOutcome {
+            lower: 0.0,
+            upper: bound_value(r.bound, r.settings),
+            probes: 0,
+            trace: Vec::new(),
+            inconclusive: Vec::new(),
+            converged: false,
+            stopped: true,
+        },
         None => largest_certified_delay(
-            goal.or(match bound {
+            r.goal.or(match r.bound {
                 KnownBound::ExactMargin(t) => Some(t),
                 _ => None,
             }),
-            settings,
+            r.settings,
             run,
         ),
     };
     // The goal probe first, then the search's own probes; drop the unsolved ones.
     trace.append(&mut search.trace);
-    let budget_hit = trace
-        .iter()
-        .any(|(_, r)| matches!(r, ProbeResult::Inconclusive { detail } if detail == BUDGET_DETAIL));
-    trace.retain(|(t, r)| {
-        *t > floor && !matches!(r, ProbeResult::Inconclusive { detail } if detail == BUDGET_DETAIL)
-    });
-    search
-        .inconclusive
-        .retain(|(t, d)| *t > floor && d != BUDGET_DETAIL);
+    trace.retain(|(t, res)| *t > r.floor && *res != ProbeResult::Stopped);
+    search.inconclusive.retain(|(t, _)| *t > r.floor);
     if let Some(u) = goal_undecided {
         search.inconclusive.insert(0, u);
     }
     search.probes = trace.len();
     search.trace = trace;
-    let (certificate, mut rejections, mut refused) =
-        found.into_inner().unwrap_or_else(|e| e.into_inner());
-    rejections.sort_by(|a, b| a.delay.total_cmp(&b.delay));
-    refused.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let halted = *halted.lock().unwrap_or_else(|e| e.into_inner());
+    let mut c = found
+        .into_inner()
+        .unwrap_or_else(|e| e.into_inner())
+        .into_certification(r.criterion.spec(), search);
     // The bracket is this rung's own: its lower end its own proof (not the floor it started
     // from), its upper end the smallest delay it solved and did not prove (not a probe the
     // budget stopped), else the goal or the exact margin.
-    search.lower = certificate.as_ref().map_or(0.0, |c| c.solution.delay);
-    search.upper = search
+    c.search.lower = c.certificate.as_ref().map_or(0.0, |c| c.solution.delay);
+    let lower = c.search.lower;
+    c.search.upper = c
+        .search
         .trace
         .iter()
-        .filter(|(t, r)| *t > search.lower && !matches!(r, ProbeResult::Proven { .. }))
+        .filter(|(t, res)| *t > lower && !matches!(res, ProbeResult::Proven { .. }))
         .map(|(t, _)| *t)
-        .fold(bound_value(bound, settings), f64::min);
-    if budget_hit {
-        search.converged = false;
+        .fold(bound_value(r.bound, r.settings), f64::min);
+    if halted != Halt::No {
+        c.search.converged = false;
     }
-    let end = if reached.is_some() {
-        RungEnd::ReachedTarget
-    } else if budget_hit {
-        RungEnd::Budget
-    } else {
-        RungEnd::Searched
+    c.search.stopped = halted == Halt::Stopped;
+    let end = match (reached, halted) {
+        (Some(_), _) => RungEnd::ReachedTarget,
+        (None, Halt::Budget) => RungEnd::Budget,
+        (None, Halt::Stopped) => RungEnd::Stopped,
+        (None, Halt::No) => RungEnd::Searched,
     };
-    (
-        Certification {
-            criterion: criterion.spec(),
-            search,
-            certificate,
-            rejections,
-            refused,
-        },
-        end,
-    )
+    (c, end)
 }
 
 fn bound_value(bound: KnownBound, settings: &SearchSettings) -> f64 {
@@ -561,11 +607,14 @@ mod tests {
         };
         let climb = climb(
             &sys,
-            &Registry::builtin(),
-            &BuildContext::default(),
-            KnownBound::DelayFreeUnstable,
-            &SearchSettings::default(),
-            DEFAULT_BUDGET,
+            &ClimbSettings {
+                registry: &Registry::builtin(),
+                context: &BuildContext::default(),
+                bound: KnownBound::DelayFreeUnstable,
+                search: &SearchSettings::default(),
+                budget: DEFAULT_BUDGET,
+                stop: &Stop::never(),
+            },
             &crate::pipeline::no_progress,
         )
         .unwrap();
@@ -587,11 +636,14 @@ mod tests {
         };
         let climb = climb(
             &sys,
-            &Registry::builtin(),
-            &BuildContext::default(),
-            KnownBound::ExactMargin(6.1725813712),
-            &SearchSettings::default(),
-            0.0,
+            &ClimbSettings {
+                registry: &Registry::builtin(),
+                context: &BuildContext::default(),
+                bound: KnownBound::ExactMargin(6.1725813712),
+                search: &SearchSettings::default(),
+                budget: 0.0,
+                stop: &Stop::never(),
+            },
             &crate::pipeline::no_progress,
         )
         .unwrap();

@@ -21,6 +21,7 @@ pub mod ladder;
 pub mod load;
 pub mod merge;
 pub mod sweep;
+pub mod verdict;
 pub mod verify;
 
 use std::fmt;

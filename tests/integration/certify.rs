@@ -144,12 +144,13 @@ fn paper_formulation_is_infeasible_and_says_why() {
     assert_eq!(rep.system.state_dim, 12);
     assert!(!rep.system.delay_free_stable);
     // And the SDP itself agrees at every delay tried (docs/math.md section 2 checked the same delays).
-    use delaycert::criteria::eq66::lmi::{solve, Eq66Outcome, Eq66Settings};
+    use delaycert::criteria::eq66::lmi::{solve, Eq66Outcome};
+    use delaycert::criteria::settings::LmiSettings;
     use delaycert::model::{topology::load, Formulation};
     let topo = load(topology("tao2025-fig2.json").to_str().unwrap()).unwrap();
     let sys = topo.system(Formulation::Paper).unwrap();
     for tau in [1e-4, 0.1, 0.5, 1.0] {
-        let out = solve(&sys, tau, &Eq66Settings::default());
+        let out = solve(&sys, tau, &LmiSettings::eq66());
         assert!(
             !matches!(out, Eq66Outcome::Feasible(_)),
             "paper form feasible at {tau}: {out:?}"
@@ -506,10 +507,11 @@ fn soundness_on_200_random_stable_systems() {
 /// acceptance threshold lowered to 1e-10, nothing above what the matrices prove is accepted.
 #[test]
 fn tiny_strictness_margin_cannot_produce_a_false_certificate() {
-    use delaycert::criteria::eq66::lmi::{solve, Eq66Outcome, Eq66Settings};
+    use delaycert::criteria::eq66::lmi::{solve, Eq66Outcome};
     use delaycert::criteria::eq66::Eq66;
     use delaycert::criteria::ksection::SearchSettings;
     use delaycert::criteria::proven_search::{certify, KnownBound, Stop};
+    use delaycert::criteria::settings::LmiSettings;
     use delaycert::criteria::Criterion;
     use delaycert::model::{DelaySystem, Formulation};
     use delaycert::proof::ProofOutcome;
@@ -520,9 +522,9 @@ fn tiny_strictness_margin_cannot_produce_a_false_certificate() {
         f: mat![[-1.0, 0.0], [-1.0, -1.0]],
         formulation: Formulation::General,
     };
-    let settings = Eq66Settings {
+    let settings = LmiSettings {
         threshold: 1e-10,
-        ..Eq66Settings::default()
+        ..LmiSettings::eq66()
     };
     let eq66 = Eq66 {
         settings: settings.clone(),

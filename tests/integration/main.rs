@@ -13,6 +13,7 @@ mod margin;
 mod model;
 mod mutation;
 mod reports;
+mod repro_certify;
 mod repro_model;
 mod repro_simulate;
 mod repro_spectral;

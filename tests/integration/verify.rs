@@ -3,9 +3,10 @@
 //! reason, malformed input, and the binary's exit codes and messages.
 #![allow(non_snake_case)]
 
-use delaycert::criteria::eq66::lmi::{self as eq66, Eq66Outcome, Eq66Settings};
+use delaycert::criteria::eq66::lmi::{self as eq66, Eq66Outcome};
 use delaycert::criteria::eq66::Eq66;
 use delaycert::criteria::ksection::SearchSettings;
+use delaycert::criteria::settings::LmiSettings;
 use delaycert::criteria::Criterion;
 use delaycert::criteria::{Coverage, DelayClass};
 use delaycert::model::{DelaySystem, Formulation};
@@ -121,7 +122,7 @@ fn verify_certificate(c: &Certificate, at: f64) -> Result<Outcome, VerifyError> 
 
 /// An eq. 66 certificate from Clarabel at `tau` (the test fails if the solver finds none).
 fn certificate(sys: &DelaySystem, tau: f64) -> Certificate {
-    match eq66::solve(sys, tau, &Eq66Settings::default()) {
+    match eq66::solve(sys, tau, &LmiSettings::eq66()) {
         Eq66Outcome::Feasible(s) => Certificate {
             delay: tau,
             P: rows(&s.p),

@@ -14,101 +14,14 @@
 //! certificate at h covers every delay in [0, h].) The condition is homogeneous in (P, Q, R),
 //! so strict feasibility is decided by the margin problem: maximise t subject to
 //! `P, Q, R >= t I`, `-M >= t I` and `tr P + tr Q + tr R = 1`, accepting only
-//! `t >= threshold` ([`Eq66Settings::threshold`]). The returned matrices are re-checked here
+//! `t >= threshold` ([`LmiSettings::threshold`]). The returned matrices are re-checked here
 //! by a floating-point eigenvalue computation (a solver's claim that fails it is reported
 //! inconclusive); the proof proper is the exact check of [`super::exact`] in [`crate::proof`].
 
+use super::super::settings::LmiSettings;
 use crate::model::DelaySystem;
 use faer::{Mat, MatRef, Side};
-use sdp::{BlockMatrix, KktSolver, MatExpr, Problem, Sense, StrictOutcome, StrictSettings, SymVar};
-
-/// Settings of one eq. 66 solve; every field documented with its default.
-#[derive(Clone, Debug)]
-pub struct Eq66Settings {
-    /// Smallest accepted margin t of the normalised problem (`tr P + tr Q + tr R = 1`).
-    /// Default 1e-9. The margin of eq. 66 falls steeply near the largest certifiable delay
-    /// (classic example: t = 6.6e-3 at 0.77, 1e-7 at 0.9927, 1e-9 at 0.9983), so a larger
-    /// threshold gives away reach: 1e-7 certifies 0.9927, 1e-9 certifies 0.9983 against the
-    /// independent CVXPY reference's 0.998. A small threshold cannot produce a false
-    /// certificate because `crate::criteria::proven_search` accepts a candidate only after
-    /// `crate::proof` has proven it in exact arithmetic (a candidate the proof refuses counts as
-    /// not certified).
-    pub threshold: f64,
-    /// Clarabel absolute and relative duality-gap tolerance. Default 1e-7.
-    pub tol_gap: f64,
-    /// Clarabel primal/dual feasibility tolerance. Default 1e-8.
-    pub tol_feas: f64,
-    /// Clarabel iteration limit. Default 100.
-    pub max_iter: u32,
-    /// KKT factorisation. Default faer's supernodal LDL^T (measured 1.5-2 x faster than QDLDL
-    /// on the Fig. 2 problem; see [`sdp::KktSolver`] and `sdp/benches/eq66.rs`). Clarabel's
-    /// chordal decomposition is on (the sdp default; about 10 x faster here).
-    pub kkt: KktSolver,
-    /// Forward Clarabel's iteration log to stderr. Default false.
-    pub verbose: bool,
-    /// Stop a solve at this instant (the run's `--time-limit`); the solver then reports an
-    /// undecided outcome. Default none.
-    pub deadline: Option<std::time::Instant>,
-    /// Refuse a solve whose estimated peak memory exceeds this many bytes (`--max-memory`,
-    /// divided by the solves run at once). Default none.
-    pub max_memory: Option<u64>,
-}
-
-impl Default for Eq66Settings {
-    fn default() -> Self {
-        Eq66Settings {
-            threshold: 1e-9,
-            tol_gap: 1e-7,
-            tol_feas: 1e-8,
-            max_iter: 100,
-            kkt: KktSolver::FaerSupernodal,
-            verbose: false,
-            deadline: None,
-            max_memory: None,
-        }
-    }
-}
-
-impl Eq66Settings {
-    /// Tighter solver settings for a retry after an inconclusive solve: tolerances / 10,
-    /// twice the iterations (the threshold is unchanged).
-    pub fn tightened(&self) -> Eq66Settings {
-        Eq66Settings {
-            tol_gap: (self.tol_gap / 10.0).max(1e-12),
-            tol_feas: (self.tol_feas / 10.0).max(1e-12),
-            max_iter: self.max_iter.saturating_mul(2),
-            ..self.clone()
-        }
-    }
-
-    /// The settings as JSON for the report (`settings` field).
-    pub fn to_json(&self) -> serde_json::Value {
-        serde_json::json!({
-            "threshold": self.threshold,
-            "tol_gap": self.tol_gap,
-            "tol_feas": self.tol_feas,
-            "max_iter": self.max_iter,
-            "kkt": self.kkt.as_str(),
-            "chordal_decomposition": true,
-            "normalisation": "tr P + tr Q + tr R = 1",
-            "solver": "clarabel 0.11",
-        })
-    }
-
-    fn strict(&self) -> StrictSettings {
-        crate::criteria::lkf::SdpSettings {
-            threshold: self.threshold,
-            tol_gap: self.tol_gap,
-            tol_feas: self.tol_feas,
-            max_iter: self.max_iter,
-            kkt: self.kkt,
-            verbose: self.verbose,
-            deadline: self.deadline,
-            max_memory: self.max_memory,
-        }
-        .strict()
-    }
-}
+use sdp::{BlockMatrix, MatExpr, Problem, Sense, StrictOutcome, SymVar};
 
 /// P, Q, R satisfying eq. 66 at `delay` with strictness margin `margin` (the solver's claim;
 /// the independent proof is `crate::proof`).
@@ -170,7 +83,7 @@ fn m_expr(e: &Mat<f64>, f: &Mat<f64>, tau: f64, p: SymVar, q: SymVar, r: SymVar)
 }
 
 /// One SDP: is eq. 66 strictly feasible at `tau > 0`?
-pub fn solve(sys: &DelaySystem, tau: f64, settings: &Eq66Settings) -> Eq66Outcome {
+pub fn solve(sys: &DelaySystem, tau: f64, settings: &LmiSettings) -> Eq66Outcome {
     let n = sys.e.nrows();
     if !(tau > 0.0 && tau.is_finite()) {
         return Eq66Outcome::Inconclusive {
@@ -360,7 +273,7 @@ mod tests {
     }
 
     fn feasible(sys: &DelaySystem, tau: f64) -> Eq66Solution {
-        match solve(sys, tau, &Eq66Settings::default()) {
+        match solve(sys, tau, &LmiSettings::eq66()) {
             Eq66Outcome::Feasible(s) => s,
             other => panic!("tau = {tau}: expected feasible, got {other:?}"),
         }
@@ -402,7 +315,7 @@ mod tests {
         let sys = classic();
         let s = feasible(&sys, 0.99);
         assert_certificate(&sys, &s);
-        match solve(&sys, 1.01, &Eq66Settings::default()) {
+        match solve(&sys, 1.01, &LmiSettings::eq66()) {
             Eq66Outcome::Infeasible { margin, .. } => assert!(margin.unwrap_or(-1.0) < 1e-7),
             other => panic!("tau = 1.01: expected infeasible, got {other:?}"),
         }
@@ -416,7 +329,7 @@ mod tests {
         let ef = &sys.e + &sys.f;
         assert_eq!(ef[(0, 0)] * ef[(1, 1)] - ef[(0, 1)] * ef[(1, 0)], 0.0);
         for tau in [1e-3, 0.1, 0.5, 1.0, 3.0] {
-            match solve(&sys, tau, &Eq66Settings::default()) {
+            match solve(&sys, tau, &LmiSettings::eq66()) {
                 Eq66Outcome::Infeasible { .. } => {}
                 other => panic!("tau = {tau}: expected infeasible, got {other:?}"),
             }
@@ -430,7 +343,7 @@ mod tests {
         let s = feasible(&sys, 1.75);
         assert_certificate(&sys, &s);
         assert!(matches!(
-            solve(&sys, 1.80, &Eq66Settings::default()),
+            solve(&sys, 1.80, &LmiSettings::eq66()),
             Eq66Outcome::Infeasible { .. }
         ));
     }
@@ -504,18 +417,18 @@ mod tests {
     #[test]
     fn invalid_delay_is_inconclusive_not_a_panic() {
         assert!(matches!(
-            solve(&classic(), 0.0, &Eq66Settings::default()),
+            solve(&classic(), 0.0, &LmiSettings::eq66()),
             Eq66Outcome::Inconclusive { .. }
         ));
         assert!(matches!(
-            solve(&classic(), f64::NAN, &Eq66Settings::default()),
+            solve(&classic(), f64::NAN, &LmiSettings::eq66()),
             Eq66Outcome::Inconclusive { .. }
         ));
     }
 
     #[test]
     fn tightened_settings_are_tighter() {
-        let s = Eq66Settings::default();
+        let s = LmiSettings::eq66();
         let t = s.tightened();
         assert!(t.tol_gap < s.tol_gap && t.tol_feas < s.tol_feas && t.max_iter > s.max_iter);
         assert_eq!(s.to_json()["kkt"], "faer");

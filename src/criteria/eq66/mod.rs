@@ -24,13 +24,14 @@ use std::collections::BTreeMap;
 
 use faer::Mat;
 
+use super::settings::LmiSettings;
 use super::{
     BuildContext, Coverage, Criterion, CriterionError, Registration, Solution, SolveOutcome,
 };
 use crate::conditions::{Condition, ExactSystem, Sense, ShapeError, Unknowns};
 use crate::exact::DyadicMatrix;
 use crate::model::DelaySystem;
-pub use lmi::{m_matrix, Eq66Outcome, Eq66Settings, Eq66Solution};
+pub use lmi::{m_matrix, Eq66Outcome, Eq66Solution};
 
 /// How `--criterion eq66` is found.
 pub const REGISTRATION: Registration = Registration {
@@ -47,21 +48,25 @@ fn build(arg: &str, context: &BuildContext) -> Result<Box<dyn Criterion>, Criter
             message: "eq66 takes no argument; write `eq66`".into(),
         });
     }
-    let mut settings = Eq66Settings::default();
-    if let Some(t) = context.sdp.threshold {
-        settings.threshold = t;
-    }
-    settings.verbose = context.sdp.verbose;
-    settings.deadline = context.sdp.deadline;
-    settings.max_memory = context.sdp.max_memory;
-    Ok(Box::new(Eq66 { settings }))
+    Ok(Box::new(Eq66 {
+        settings: LmiSettings::eq66().with_options(&context.sdp),
+    }))
 }
 
 /// eq. 66 with its solver settings.
-#[derive(Clone, Debug, Default)]
+#[derive(Clone, Debug)]
 pub struct Eq66 {
-    /// Settings of the first attempt; retries tighten them ([`Eq66Settings::tightened`]).
-    pub settings: Eq66Settings,
+    /// Settings of the first attempt; retries tighten them ([`LmiSettings::tightened`]).
+    pub settings: LmiSettings,
+}
+
+impl Default for Eq66 {
+    /// eq. 66 with its default settings ([`LmiSettings::eq66`]).
+    fn default() -> Eq66 {
+        Eq66 {
+            settings: LmiSettings::eq66(),
+        }
+    }
 }
 
 impl Criterion for Eq66 {

@@ -1,8 +1,11 @@
-//! Helpers shared by the integration tests: run the real binary, temp dirs, paths.
+//! Helpers shared by the integration tests: run the real binary ([`Cli`], as ripgrep's
+//! `tests/util.rs` does: a failed expectation prints the command, its directory and both
+//! outputs), temp dirs, paths.
 #![allow(dead_code)]
 
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::{Child, Command, Output, Stdio};
+use std::time::{Duration, Instant};
 
 /// Path of the built `delaycert` binary.
 pub fn bin() -> PathBuf {
@@ -48,6 +51,113 @@ where
         .output()
         .expect("spawn delaycert")
         .into()
+}
+
+/// One invocation of the binary, built up and then run with an expectation:
+/// `Cli::certify("classic-2x2.json").args(["--no-simulation"]).expect_code(0)`.
+pub struct Cli {
+    args: Vec<String>,
+    dir: PathBuf,
+}
+
+impl Cli {
+    /// `delaycert ARGS...`, run from the repository root.
+    pub fn new<I, S>(args: I) -> Cli
+    where
+        I: IntoIterator<Item = S>,
+        S: AsRef<str>,
+    {
+        Cli {
+            args: args.into_iter().map(|a| a.as_ref().to_string()).collect(),
+            dir: root(),
+        }
+    }
+
+    /// `delaycert certify topologies/FILE` (or FILE itself when it contains a `/`).
+    pub fn certify(file: &str) -> Cli {
+        let path = if file.contains('/') {
+            file.to_string()
+        } else {
+            format!("topologies/{file}")
+        };
+        Cli::new(["certify", path.as_str()])
+    }
+
+    /// More arguments.
+    pub fn args<I, S>(mut self, more: I) -> Cli
+    where
+        I: IntoIterator<Item = S>,
+        S: AsRef<str>,
+    {
+        self.args
+            .extend(more.into_iter().map(|a| a.as_ref().to_string()));
+        self
+    }
+
+    /// Runs from `dir` instead of the repository root.
+    pub fn current_dir(mut self, dir: impl Into<PathBuf>) -> Cli {
+        self.dir = dir.into();
+        self
+    }
+
+    /// The command line, for failure messages.
+    pub fn describe(&self) -> String {
+        format!(
+            "(cd {} && delaycert {})",
+            self.dir.display(),
+            self.args.join(" ")
+        )
+    }
+
+    fn command(&self) -> Command {
+        let mut c = Command::new(bin());
+        c.current_dir(&self.dir).args(&self.args);
+        c
+    }
+
+    /// Runs to the end.
+    pub fn run(&self) -> Run {
+        self.command().output().expect("spawn delaycert").into()
+    }
+
+    /// Runs and requires exit code `code`; on failure prints the command and both outputs.
+    pub fn expect_code(&self, code: i32) -> Run {
+        let r = self.run();
+        assert_eq!(
+            r.code,
+            code,
+            "{}\nexit {} (expected {code})\n--- stdout\n{}\n--- stderr\n{}",
+            self.describe(),
+            r.code,
+            r.stdout,
+            r.stderr
+        );
+        r
+    }
+
+    /// Starts it with piped outputs, for a test that signals it.
+    pub fn spawn(&self) -> Child {
+        self.command()
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .expect("start delaycert")
+    }
+
+    /// Starts it, sends SIGINT after `after`, and returns its outcome with the time it took to
+    /// end after the signal.
+    pub fn interrupt_after(&self, after: Duration) -> (Run, Duration) {
+        let child = self.spawn();
+        std::thread::sleep(after);
+        let killed = Command::new("kill")
+            .args(["-INT", &child.id().to_string()])
+            .status()
+            .expect("run kill");
+        assert!(killed.success(), "{}: kill -INT failed", self.describe());
+        let sent = Instant::now();
+        let out = child.wait_with_output().expect("delaycert ends");
+        (out.into(), sent.elapsed())
+    }
 }
 
 /// A fresh temporary directory under the target dir, unique per test name.
