@@ -6,11 +6,10 @@ use std::fmt::Write as _;
 use std::io::IsTerminal;
 use std::process::ExitCode;
 
-use super::args::{GainArgs, LoadArgs};
+use super::args::{GainArgs, LoadArgs, SolveArgs};
 use super::error::{EXIT_INCONCLUSIVE, EXIT_NO, EXIT_OK};
 use super::{emit, note, CliError};
-use delaycert::criteria::ksection::SearchSettings;
-use delaycert::criteria::{DelayClass, Registry, SdpOptions};
+use delaycert::criteria::Registry;
 use delaycert::model::{Formulation, Plant};
 use delaycert::pipeline::certify::CertifyRun;
 use delaycert::pipeline::{self, CertifyRequest, ProgressEvent};
@@ -40,74 +39,21 @@ pub struct CertifyArgs {
     pub load: LoadArgs,
     #[command(flatten)]
     pub gains: GainArgs,
-    /// Stability criterion: eq66 (the paper's eq. 66, default), jensen, wirtinger,
-    /// bessel-legendre:N (N = 0..8), or best (the ladder of criteria for the delay class, until
-    /// 0.9995 of the exact margin or --budget).
-    #[arg(long, value_name = "NAME", default_value = "eq66")]
-    pub criterion: String,
-    /// Time budget of --criterion best, seconds (checked before each SDP solve).
-    #[arg(
-        long,
-        value_name = "S",
-        default_value_t = delaycert::pipeline::ladder::DEFAULT_BUDGET,
-        allow_negative_numbers = true
-    )]
-    pub budget: f64,
-    /// Delays the certificate must cover: constant (every constant delay in [0, h]), rate:MU
-    /// (every tau(t) in [0, h] with tau' <= MU < 1) or any (every time-varying tau(t) in [0, h]).
-    #[arg(long, value_name = "CLASS", default_value = "constant")]
-    pub delay_class: String,
-    /// Required delay in seconds: exit 1 unless the certified delay reaches it (overrides
-    /// `delay.required` in the file).
-    #[arg(long, value_name = "S", allow_negative_numbers = true)]
-    pub require_delay: Option<f64>,
-    /// Bisection tolerance in seconds (absolute; relative for delays under 1 s).
-    #[arg(
-        long,
-        value_name = "S",
-        default_value_t = 1e-4,
-        allow_negative_numbers = true
-    )]
-    pub tolerance: f64,
+    #[command(flatten)]
+    pub solve: SolveArgs,
     /// Write the JSON report here (atomically: a temporary file in the same folder, then renamed).
     #[arg(long, value_name = "PATH")]
     pub report: Option<String>,
     /// Output on stdout: text for a person, json (the report only), junit (XML for CI servers).
     #[arg(long, value_enum, default_value_t = CertifyFormat::Text)]
     pub format: CertifyFormat,
-    /// Largest delay searched when the exact margin is infinite, seconds.
-    #[arg(
-        long,
-        value_name = "S",
-        default_value_t = 100.0,
-        allow_negative_numbers = true
-    )]
-    pub max_delay: f64,
     /// Skip the simulation cross-check.
     #[arg(long)]
     pub no_simulation: bool,
-    /// Smallest solver margin t (of the criterion's normalised problem) accepted as a candidate
-    /// certificate; every candidate is then proven in exact arithmetic, so this trades solves for
-    /// reach, never soundness (default: the criterion's, 1e-9 for eq66).
-    #[arg(long, value_name = "T", allow_negative_numbers = true)]
-    pub strictness: Option<f64>,
-    /// SDP solves run at once in each bracketing round (k-section); 1 is plain bisection.
-    #[arg(long, value_name = "K", default_value_t = 2)]
-    pub parallel: usize,
     /// Stop the search after this many seconds and report the best certificate proven so far
     /// (the verdict says the search stopped). Ctrl-C does the same; a second Ctrl-C aborts.
     #[arg(long, value_name = "S", allow_negative_numbers = true)]
     pub time_limit: Option<f64>,
-    /// Largest memory one job may use, e.g. 4G, 512M, 2GiB or bytes (default: half the memory
-    /// available at start). An SDP estimated beyond it (divided by --parallel) is refused before
-    /// it is built, with its size and estimate.
-    #[arg(long, value_name = "SIZE")]
-    pub max_memory: Option<String>,
-    /// How far the system is split before solving: auto (strongly connected components, then
-    /// Laplacian modes within components pinned alike: eq. 66's supremum in small SDPs), components
-    /// (components only, each whole) or none (one full LMI over the whole closed loop).
-    #[arg(long, value_name = "HOW", default_value = "auto")]
-    pub decompose: delaycert::structure::DecomposeMode,
     /// Show the SDP solver's log on stderr.
     #[arg(long)]
     pub verbose: bool,
@@ -123,44 +69,19 @@ impl CertifyArgs {
         (self.format != CertifyFormat::Text).then_some(self.format)
     }
 
-    /// `--max-memory`, or the machine's default job limit.
-    fn memory_limit(&self) -> Result<u64, CliError> {
-        use delaycert::resources::{default_job_limit, parse_size, MachineMemory};
-        match &self.max_memory {
-            Some(text) => {
-                parse_size("--max-memory", text).map_err(|e| CliError::Usage(e.to_string()))
-            }
-            None => Ok(default_job_limit(MachineMemory::detect().as_ref()).bytes),
-        }
-    }
-
     fn request(&self) -> Result<CertifyRequest, CliError> {
-        let delay_class: DelayClass = self
-            .delay_class
-            .parse()
-            .map_err(|e| CliError::Usage(format!("--delay-class {e}")))?;
-        Ok(CertifyRequest {
-            load: self.load.request(&self.gains)?,
-            criterion: self.criterion.clone(),
-            delay_class,
-            sdp: SdpOptions {
-                threshold: self.strictness,
-                verbose: self.verbose,
-                max_memory: Some(self.memory_limit()? / self.parallel.max(1) as u64),
-                ..SdpOptions::default()
-            },
-            search: SearchSettings {
-                tolerance: self.tolerance,
-                max_delay: self.max_delay,
-                parallel: self.parallel,
-                ..SearchSettings::default()
-            },
-            require_delay: self.require_delay,
-            simulate: !self.no_simulation,
-            time_limit: self.time_limit,
-            budget: self.budget,
-            decompose: self.decompose,
-        })
+        let parallel = self.solve.parallel_or(2)?;
+        let mut request = CertifyRequest::new(self.load.file.clone());
+        request.load = self.load.request(&self.gains)?;
+        self.solve.apply(
+            &mut request,
+            parallel,
+            self.solve.memory_limit()? / parallel as u64,
+        );
+        request.sdp.verbose = self.verbose;
+        request.simulate = !self.no_simulation;
+        request.time_limit = self.time_limit;
+        Ok(request)
     }
 }
 
@@ -603,7 +524,7 @@ fn junit(run: &CertifyRun, r: &Report) -> String {
                     "the SDP solver could not decide {}",
                     undecided
                         .iter()
-                        .map(|(k, t, d)| format!("block {k} at {t} s: {d}"))
+                        .map(|u| format!("block {} at {} s: {}", u.block, u.delay, u.detail))
                         .collect::<Vec<_>>()
                         .join("; ")
                 ),

@@ -9,6 +9,7 @@ use super::plots::check_outputs;
 use super::sweep::{finish, solve_memory, Gate, Outputs, SweepFormat};
 use super::CliError;
 use delaycert::criteria::Registry;
+use delaycert::pipeline::choice::CriterionChoice;
 use delaycert::pipeline::merge::{merge, Part};
 use delaycert::pipeline::sweep::{grid_of, refine_report, SweepRequest};
 
@@ -63,7 +64,7 @@ pub fn run(args: &MergeArgs) -> Result<ExitCode, CliError> {
     let gate = Gate::parse(
         &args.out,
         &grid_of(&report.grid),
-        &report.settings.criterion,
+        &CriterionChoice::from(report.settings.criterion.as_str()),
     )?;
     let started = std::time::Instant::now();
     let mut soundness = Vec::new();

@@ -9,12 +9,12 @@ use std::process::ExitCode;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::Duration;
 
-use super::args::LoadArgs;
+use super::args::{LoadArgs, SolveArgs};
 use super::error::{EXIT_INCONCLUSIVE, EXIT_NO, EXIT_OK};
 use super::plots::{check_outputs, plot_error, write_atomically, write_figure, Output};
 use super::{emit, note, CliError};
-use delaycert::criteria::ksection::SearchSettings;
-use delaycert::criteria::{DelayClass, Registry, SdpOptions};
+use delaycert::criteria::Registry;
+use delaycert::pipeline::choice::CriterionChoice;
 use delaycert::pipeline::sweep::{self as job, Gain, Grid, Shard, SweepRequest};
 use delaycert::pipeline::{CertifyRequest, ProgressEvent};
 use delaycert::plot::gain_map::GainMap;
@@ -105,19 +105,8 @@ pub struct SweepArgs {
     /// Uniform pinning gain of every ship, as --eta1 (default: the file's pinning).
     #[arg(long, value_name = "A:B:K", allow_hyphen_values = true)]
     pub pinning: Option<String>,
-    /// Stability criterion of every cell (as certify), or `none` for the exact margin only.
-    #[arg(long, value_name = "NAME", default_value = "eq66")]
-    pub criterion: String,
-    /// Delays the certificates must cover: constant, rate:MU or any (as certify).
-    #[arg(long, value_name = "CLASS", default_value = "constant")]
-    pub delay_class: String,
-    /// How far every cell's system is split before solving: auto, components or none (as
-    /// certify).
-    #[arg(long, value_name = "HOW", default_value = "auto")]
-    pub decompose: delaycert::structure::DecomposeMode,
-    /// Required delay in seconds (overrides `delay.required` in the file).
-    #[arg(long, value_name = "S", allow_negative_numbers = true)]
-    pub require_delay: Option<f64>,
+    #[command(flatten)]
+    pub solve: SolveArgs,
     #[command(flatten)]
     pub out: Outputs,
     /// Report the cell with the largest certified delay and refine it by a compass search
@@ -140,32 +129,6 @@ pub struct SweepArgs {
     /// 30x slower).
     #[arg(long)]
     pub confirm_margin: bool,
-    /// Bisection tolerance of every cell's search, seconds (as certify).
-    #[arg(
-        long,
-        value_name = "S",
-        default_value_t = 1e-4,
-        allow_negative_numbers = true
-    )]
-    pub tolerance: f64,
-    /// Largest delay searched when a cell's exact margin is infinite, seconds (as certify).
-    #[arg(
-        long,
-        value_name = "S",
-        default_value_t = 100.0,
-        allow_negative_numbers = true
-    )]
-    pub max_delay: f64,
-    /// Smallest solver margin accepted as a candidate certificate (as certify).
-    #[arg(long, value_name = "T", allow_negative_numbers = true)]
-    pub strictness: Option<f64>,
-    /// SDP solves per bracketing round inside each cell (default 1, plain bisection: the cells
-    /// already fill the cores). A cell equals `certify --parallel K --no-simulation`.
-    #[arg(long, value_name = "K", default_value_t = 1)]
-    pub parallel: usize,
-    /// Largest memory the sweep may use, shared by the solves running at once (as certify).
-    #[arg(long, value_name = "SIZE")]
-    pub max_memory: Option<String>,
 }
 
 impl SweepArgs {
@@ -221,10 +184,6 @@ fn file_gains(args: &SweepArgs) -> Result<(f64, f64), CliError> {
 }
 
 fn request(args: &SweepArgs) -> Result<SweepRequest, CliError> {
-    let delay_class: DelayClass = args
-        .delay_class
-        .parse()
-        .map_err(|e| CliError::Usage(format!("--delay-class {e}")))?;
     if args.eta1.is_none() && args.eta2.is_none() && args.pinning.is_none() {
         return Err(CliError::Usage(
             "sweep needs a grid: give --eta1 A:B:N and/or --eta2 C:D:M (and optionally --pinning \
@@ -247,38 +206,15 @@ fn request(args: &SweepArgs) -> Result<SweepRequest, CliError> {
     if jobs == 0 {
         return Err(CliError::Usage("--jobs 0: give at least 1".into()));
     }
-    if !(1..=16).contains(&args.parallel) {
-        return Err(CliError::Usage(format!(
-            "--parallel {}: must be between 1 and 16",
-            args.parallel
-        )));
-    }
+    let parallel = args.solve.parallel_or(1)?;
     let mut base = CertifyRequest::new(args.load.file.clone());
     base.load = args.load.request(&super::args::GainArgs::default())?;
-    base.criterion = args.criterion.clone();
-    base.delay_class = delay_class;
-    base.decompose = args.decompose;
-    base.require_delay = args.require_delay;
+    let memory = solve_memory(args.solve.max_memory.as_deref(), jobs, parallel)?;
+    args.solve.apply(&mut base, parallel, memory);
     base.simulate = false;
-    base.sdp = SdpOptions {
-        threshold: args.strictness,
-        verbose: false,
-        max_memory: Some(solve_memory(
-            args.max_memory.as_deref(),
-            jobs,
-            args.parallel,
-        )?),
-        ..SdpOptions::default()
-    };
-    base.search = SearchSettings {
-        tolerance: args.tolerance,
-        max_delay: args.max_delay,
-        parallel: args.parallel,
-        ..SearchSettings::default()
-    };
     for (flag, v) in [
-        ("--tolerance", args.tolerance),
-        ("--max-delay", args.max_delay),
+        ("--tolerance", args.solve.tolerance),
+        ("--max-delay", args.solve.max_delay),
     ] {
         if !(v.is_finite() && v > 0.0) {
             return Err(CliError::Usage(format!(
@@ -426,7 +362,11 @@ const GAINS: [&str; 3] = ["eta1", "eta2", "pinning"];
 impl Gate {
     /// Parses and checks every `--must-pass` against `grid`: each names gains of the grid, each
     /// point is a grid value, each region selects at least one cell.
-    pub fn parse(out: &Outputs, grid: &Grid, criterion: &str) -> Result<Gate, CliError> {
+    pub fn parse(
+        out: &Outputs,
+        grid: &Grid,
+        criterion: &CriterionChoice,
+    ) -> Result<Gate, CliError> {
         if out.format == SweepFormat::Junit && out.must_pass.is_empty() {
             return Err(CliError::Usage(
                 "--format junit gives one test case per cell that must pass: say which with \
@@ -434,7 +374,7 @@ impl Gate {
                     .into(),
             ));
         }
-        if !out.must_pass.is_empty() && criterion == MARGIN_ONLY {
+        if !out.must_pass.is_empty() && *criterion == CriterionChoice::MarginOnly {
             return Err(CliError::Usage(format!(
                 "--must-pass gates the certified delay, but --criterion {MARGIN_ONLY} certifies \
                  nothing (exact margin only); give a criterion such as eq66"

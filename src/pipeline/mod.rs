@@ -16,6 +16,7 @@
 //! decides whether and where to show it.
 
 pub mod certify;
+pub mod choice;
 pub mod decomposed;
 pub mod ladder;
 pub mod load;

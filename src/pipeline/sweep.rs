@@ -24,6 +24,8 @@ use std::time::{Duration, Instant};
 use rayon::prelude::*;
 
 use super::certify::certify_with;
+use super::choice::CriterionChoice;
+use super::ladder::{rungs, BEST, GOAL_RATIO, TARGET_RATIO};
 use super::{
     load, no_progress, CertifyRequest, GainOverrides, LoadRequest, Loaded, PinningOverride,
     PipelineError, Progress, ProgressEvent,
@@ -374,7 +376,7 @@ impl SweepRequest {
     }
 
     fn margin_only(&self) -> bool {
-        self.base.criterion == MARGIN_ONLY
+        self.base.criterion == CriterionChoice::MarginOnly
     }
 
     /// The request that computed `report`, reading the input at `path` (for `merge` to refine
@@ -386,7 +388,7 @@ impl SweepRequest {
         let mut request = SweepRequest::new(path, grid_of(&report.grid));
         request.base.load.formulation = s.formulation;
         request.base.load.allow_inconsistent_spacing = s.allow_inconsistent_spacing;
-        request.base.criterion = s.criterion.clone();
+        request.base.criterion = CriterionChoice::from(s.criterion.as_str());
         request.base.delay_class = s.delay_class;
         request.base.search = s.search.clone();
         request.base.require_delay = s.require_delay;
@@ -677,21 +679,38 @@ fn criterion_info(
     request: &SweepRequest,
     registry: &Registry,
 ) -> Result<(String, Option<String>, serde_json::Value), PipelineError> {
-    if request.margin_only() {
-        return Ok((MARGIN_ONLY.into(), None, serde_json::Value::Null));
-    }
+    let spec = match &request.base.criterion {
+        CriterionChoice::MarginOnly => {
+            return Ok((MARGIN_ONLY.into(), None, serde_json::Value::Null))
+        }
+        // Every cell climbs the ladder; the map records the ladder's own settings (each cell's
+        // kept rung is in its `criterion`).
+        CriterionChoice::Best => return Ok((
+            BEST.into(),
+            Some(
+                "the ladder of criteria of `--criterion best` (each cell names the rung it kept)"
+                    .into(),
+            ),
+            serde_json::json!({
+                "requested": BEST,
+                "target_ratio": TARGET_RATIO,
+                "goal_ratio": GOAL_RATIO,
+                "budget_s": request.base.budget,
+                "rungs": rungs(request.base.delay_class),
+            }),
+        )),
+        CriterionChoice::Spec(s) => s,
+    };
     let context = BuildContext {
         sdp: request.base.sdp.clone(),
         delay_class: request.base.delay_class,
     };
-    let c = registry
-        .build(&request.base.criterion, &context)
-        .map_err(|e| {
-            PipelineError::request(
-                "--criterion",
-                format!("{e} (or `{MARGIN_ONLY}`: the exact margin only)"),
-            )
-        })?;
+    let c = registry.build(spec, &context).map_err(|e| {
+        PipelineError::request(
+            "--criterion",
+            format!("{e}, `{BEST}` (the ladder) or `{MARGIN_ONLY}` (the exact margin only)"),
+        )
+    })?;
     if !c.coverage().covers(request.base.delay_class) {
         return Err(PipelineError::request(
             "--delay-class",

@@ -866,7 +866,10 @@ fn study_time_varying_simulation_on_every_shipped_topology() {
     for f in files {
         let mut req = CertifyRequest::new(f.display().to_string());
         req.simulate = false;
-        req.criterion = std::env::var("STUDY_SPEC").unwrap_or("jensen".into());
+        req.criterion = std::env::var("STUDY_SPEC")
+            .unwrap_or("jensen".into())
+            .as_str()
+            .into();
         req.delay_class = DelayClass::Any;
         let run = match pipeline::certify(&req, &Registry::builtin(), &|_| {}) {
             Ok(run) => run,

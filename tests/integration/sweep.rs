@@ -549,3 +549,47 @@ fn decompose_is_a_setting_of_every_cell() {
     ]);
     assert_usage(&bad, "--decompose");
 }
+
+/// `--criterion best` in a sweep: every cell climbs the ladder, as `certify --criterion best`
+/// does with the same gains (it was refused: "unknown criterion `best`", although the
+/// documentation offered it).
+#[test]
+fn best_cells_equal_certify_best_with_the_same_gains() {
+    let dir = tempdir("sweep-best");
+    let t = tri(&dir);
+    let out = dir.join("map.json");
+    let r = sweep(&[
+        s(&t),
+        "--eta1",
+        "0.6:0.9:2",
+        "--eta2",
+        "1.02",
+        "--criterion",
+        "best",
+        "--output",
+        s(&out),
+    ]);
+    assert_eq!(r.code, 0, "{}", r.stderr);
+    let map = read_report(&out);
+    assert_eq!(map.settings.criterion, "best");
+    for cell in &map.cells {
+        let c = crate::common::Cli::new(["certify", s(&t)])
+            .args([
+                "--criterion",
+                "best",
+                "--no-simulation",
+                "--parallel",
+                "1",
+                "--format",
+                "json",
+                "--eta1",
+                &cell.eta1.to_string(),
+                "--eta2",
+                &cell.eta2.to_string(),
+            ])
+            .expect_code(0);
+        let rep: delaycert::report::Report = serde_json::from_str(&c.stdout).expect("a report");
+        assert_eq!(cell.certified_delay, Some(rep.certified_delay), "{cell:?}");
+        assert!(rep.certified_delay >= 0.999 * rep.exact.delay_margin.finite().unwrap());
+    }
+}
