@@ -28,6 +28,7 @@
 //! - [`exact`]: binary64 numbers as dyadic rationals, the positive-definiteness proof;
 //! - [`format`]: short forms of numbers for messages;
 //! - [`resources`]: the machine's memory and the default `--max-memory`;
+//! - [`stop`]: the deadline and interrupt every long phase checks;
 //! - [`model`]: topology files, validation, the fleet, general systems, the matrices E and F;
 //! - [`structure`]: the exact split of a fleet into components and Laplacian modes (factors of
 //!   the characteristic function, and the certificate's blocks), rigorous eigenvalue enclosures;
@@ -46,6 +47,7 @@
 pub mod exact;
 pub mod format;
 pub mod resources;
+pub mod stop;
 
 pub mod model;
 pub mod structure;

@@ -13,42 +13,10 @@ use crate::conditions::Unknowns;
 use crate::model::DelaySystem;
 use crate::proof::mode_disk::ModeDisk;
 use crate::proof::{Proof, ProofOutcome, VerifyError};
-use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
-use std::sync::{Arc, Mutex};
-use std::time::Instant;
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::Mutex;
 
-/// When a run must stop early: a deadline (`--time-limit`) and an interrupt flag (set on SIGINT).
-/// A stopped search keeps every certificate it has already proven.
-#[derive(Clone, Debug, Default)]
-pub struct Stop {
-    /// Stop when this instant has passed.
-    pub deadline: Option<Instant>,
-    /// Stop when this flag is set.
-    pub flag: Option<Arc<AtomicBool>>,
-}
-
-impl Stop {
-    /// Never stops.
-    pub fn never() -> Stop {
-        Stop::default()
-    }
-
-    /// True when the run must stop now.
-    pub fn now(&self) -> bool {
-        self.deadline.is_some_and(|d| Instant::now() >= d)
-            || self
-                .flag
-                .as_ref()
-                .is_some_and(|f| f.load(Ordering::Relaxed))
-    }
-
-    /// Seconds left before the deadline (infinite without one).
-    pub fn remaining(&self) -> f64 {
-        self.deadline.map_or(f64::INFINITY, |d| {
-            d.saturating_duration_since(Instant::now()).as_secs_f64()
-        })
-    }
-}
+pub use crate::stop::Stop;
 
 /// A certificate together with its independent proof.
 #[derive(Clone, Debug)]

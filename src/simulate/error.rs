@@ -93,6 +93,8 @@ pub enum SimError {
         /// What to change.
         fix: String,
     },
+    /// The run was told to stop (time limit, interrupt) before it ended.
+    Stopped,
 }
 
 impl SimError {
@@ -110,6 +112,7 @@ impl SimError {
     pub fn in_file(mut self, path: &str) -> Self {
         let setting = match &mut self {
             SimError::Invalid { setting, .. } | SimError::TooLong { setting, .. } => setting,
+            SimError::Stopped => return self,
         };
         if let Setting::Field {
             file: file @ None, ..
@@ -120,10 +123,11 @@ impl SimError {
         self
     }
 
-    /// The setting the error is about.
-    pub fn setting(&self) -> &Setting {
+    /// The setting the error is about (None for a stopped run).
+    pub fn setting(&self) -> Option<&Setting> {
         match self {
-            SimError::Invalid { setting, .. } | SimError::TooLong { setting, .. } => setting,
+            SimError::Invalid { setting, .. } | SimError::TooLong { setting, .. } => Some(setting),
+            SimError::Stopped => None,
         }
     }
 }
@@ -149,6 +153,9 @@ impl fmt::Display for SimError {
                 short(*count),
                 short(*cap)
             ),
+            SimError::Stopped => {
+                write!(f, "the simulation was stopped (time limit or interrupt)")
+            }
         }
     }
 }

@@ -25,6 +25,7 @@ use super::profiles::unit;
 use super::verdict::Verdict;
 use crate::format::short;
 use crate::model::DelaySystem;
+use crate::stop::Stop;
 
 /// Work cap of one run: integration steps times (states + nonzeros of E and F).
 pub const SYSTEM_WORK_CAP: f64 = 6e7;
@@ -50,6 +51,9 @@ pub struct SystemRunOptions {
     /// `converged` needs the rate below `-rate_tolerance` (default 1e-6 1/s) and below
     /// `-2` standard errors of the fit.
     pub rate_tolerance: f64,
+    /// End the run with [`SimError::Stopped`] when this says so (checked every step). Default:
+    /// never.
+    pub stop: Stop,
 }
 
 impl Default for SystemRunOptions {
@@ -61,6 +65,7 @@ impl Default for SystemRunOptions {
             step: None,
             fit_from: 0.5,
             rate_tolerance: 1e-6,
+            stop: Stop::never(),
         }
     }
 }
@@ -173,11 +178,10 @@ struct Measured {
 fn integrate(
     model: &mut Linear,
     x0: &[f64],
-    tau: f64,
-    h: f64,
-    duration: f64,
-    fit_from: f64,
-) -> Measured {
+    (tau, h, duration): (f64, f64, f64),
+    opts: &SystemRunOptions,
+) -> Result<Measured, SimError> {
+    let fit_from = opts.fit_from;
     let n = x0.len();
     let mut hist = History::new(InitialHistory::constant(x0.to_vec()));
     let control = StepControl {
@@ -194,7 +198,12 @@ fn integrate(
     let half = fit_from * duration;
     let mut signs = vec![0i8; n];
     let mut changes = vec![0usize; n];
+    let mut stopped = false;
     let (steps, t_end) = dde::integrate(model, &mut hist, duration, &control, |_, t, x, hist| {
+        if opts.stop.now() {
+            stopped = true;
+            return Flow::Stop;
+        }
         let nx = norm(x);
         if !nx.is_finite() {
             failed = true;
@@ -230,9 +239,12 @@ fn integrate(
         hist.prune_before(t - tau - 2.0 * h);
         Flow::Continue
     });
+    if stopped {
+        return Err(SimError::Stopped);
+    }
     let span = (t_end - half).max(1e-300);
     let omega = changes.iter().copied().max().unwrap_or(0) as f64 * std::f64::consts::PI / span;
-    Measured {
+    Ok(Measured {
         ts,
         ls,
         last_log,
@@ -240,7 +252,7 @@ fn integrate(
         steps,
         failed,
         omega,
-    }
+    })
 }
 
 /// Simulates `w' = E w + F w(t - tau)` from a fixed nonzero constant history (deterministic:
@@ -374,13 +386,13 @@ pub fn simulate_system(
         tau,
         delayed: vec![0.0; n],
     };
-    let mut m = integrate(&mut model, &x0, tau, h, duration, opts.fit_from);
+    let mut m = integrate(&mut model, &x0, (tau, h, duration), opts)?;
     // Resolve the dominant oscillation (see the module doc), once.
     if !m.failed && m.omega * h > MAX_PHASE_PER_STEP {
         let h2 = MAX_PHASE_PER_STEP / m.omega;
         if duration / h2 <= max_steps {
             h = h2;
-            m = integrate(&mut model, &x0, tau, h, duration, opts.fit_from);
+            m = integrate(&mut model, &x0, (tau, h, duration), opts)?;
         }
     }
     let fit = envelope_rate(&m.ts, &m.ls, opts.fit_from * m.t_end, m.t_end, 12);

@@ -11,6 +11,7 @@ const LAYERS: &[&str] = &[
     "exact",
     "format",
     "resources",
+    "stop",
     "model",
     "structure",
     "spectral",

@@ -11,8 +11,9 @@ use crate::model::{DelaySystem, Formulation, Plant};
 use crate::pipeline::decomposed::{self, Planned};
 use crate::pipeline::{PipelineError, Progress, ProgressEvent};
 use crate::report::CrossCheck;
-use crate::simulate::{simulate_system, SystemRunOptions};
+use crate::simulate::{simulate_system, SimError, SystemRunOptions};
 use crate::spectral;
+use crate::stop::Stop;
 use crate::structure::{Decomposition, Structure};
 
 /// What a simulation at a delay must show.
@@ -58,6 +59,8 @@ pub struct Searched<'a> {
     pub certification: &'a BlocksCertification,
     /// The whole's exact margin, as the search assumed it.
     pub bound: KnownBound,
+    /// The run's time limit and interrupt: a stopped simulation is left out.
+    pub stop: &'a Stop,
 }
 
 /// Failed soundness checks on the bracket: the whole above its exact margin, a block above its
@@ -116,40 +119,38 @@ pub fn crosscheck(
         }
     };
     let certified = certification.certified;
+    let mut planned = Vec::new();
     if certified > 0.0 {
-        let (sys, model) = system_of(certification.binding);
-        out.push(simulate(
-            sys,
-            model,
-            certified,
-            Expect::Converges,
-            soundness,
-            progress,
-        )?);
+        planned.push((certification.binding, certified, Expect::Converges));
     }
     if let KnownBound::ExactMargin(m) = s.bound {
-        let (sys, model) = system_of(likely_binding(s.tasks));
-        out.push(simulate(
-            sys,
-            model,
-            1.05 * m,
-            Expect::Diverges,
-            soundness,
-            progress,
-        )?);
+        planned.push((likely_binding(s.tasks), 1.05 * m, Expect::Diverges));
+    }
+    for (block, delay, expect) in planned {
+        let (sys, model) = system_of(block);
+        match simulate(sys, model, delay, expect, s.stop, progress) {
+            Ok((check, diverged)) => {
+                soundness.extend(diverged);
+                out.push(check);
+            }
+            // Stopped (time limit, interrupt): the cross-check is not run, not failed.
+            Err(SimError::Stopped) => break,
+            Err(e) => return Err(e.into()),
+        }
     }
     Ok((out, t.elapsed().as_secs_f64() * 1e3))
 }
 
-/// One cross-check: `system` at `delay`, its measured rate next to the rightmost root's.
+/// One cross-check: `system` at `delay`, its measured rate next to the rightmost root's, and the
+/// soundness failure when it diverges at a certified delay.
 fn simulate(
     system: &DelaySystem,
     model: String,
     delay: f64,
     expect: Expect,
-    soundness: &mut Vec<String>,
+    stop: &Stop,
     progress: Progress,
-) -> Result<CrossCheck, PipelineError> {
+) -> Result<(CrossCheck, Option<String>), SimError> {
     progress(&ProgressEvent::Stage(format!(
         "simulating {model} at {delay} s"
     )));
@@ -158,21 +159,23 @@ fn simulate(
         .and_then(|r| r.first().map(|z| z.re));
     let opts = SystemRunOptions {
         expected_rate: root,
+        stop: stop.clone(),
         ..SystemRunOptions::default()
     };
     let run = simulate_system(system, delay, &opts)?;
-    if expect == Expect::Converges && !run.converged {
-        soundness.push(format!(
+    let diverged = (expect == Expect::Converges && !run.converged).then(|| {
+        format!(
             "the {model} diverges at the certified delay {delay} s (measured rate {:+.3e} 1/s)",
             run.decay_rate
-        ));
-    }
-    Ok(CrossCheck {
+        )
+    });
+    let check = CrossCheck {
         model,
         delay,
         converged: run.converged,
         decay_rate: run.decay_rate,
         rightmost_root_real: root,
         as_expected: Some(run.converged == (expect == Expect::Converges)),
-    })
+    };
+    Ok((check, diverged))
 }

@@ -280,6 +280,7 @@ pub fn certify_with(
         planned: &planned,
         certification: &searched.certification,
         bound: analysis.bound,
+        stop: &stop,
     };
     let mut soundness = checks::soundness(&checked);
     let (crosschecks, simulate_ms) = checks::crosscheck(&checked, &mut soundness, progress)?;
