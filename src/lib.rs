@@ -23,6 +23,7 @@
 //! Layers (dependencies flow one way: the binary's command line -> everything, `criteria` -> `sdp` + `model`):
 //! - [`model`]: topology files, validation, the matrices E and F;
 //! - [`criteria`]: one module per stability theorem (eq. 66 first) and the delay search;
+//! - [`covering`]: the frequency-domain proof of a delay interval (D-subdivision covering);
 //! - [`structure`]: the exact split of a fleet into components and modes (small blocks);
 //! - [`spectral`]: exact delay margin, crossings, rightmost characteristic roots;
 //! - [`simulate`]: delay-differential-equation integrator, linear and ship models;
@@ -30,6 +31,7 @@
 //! - [`report`]: the serde types of the JSON report (`delaycert.report/1`);
 //! - [`plot`]: every figure (gain maps, stability chart) as SVG, and PNG through resvg;
 
+pub mod covering;
 pub mod criteria;
 pub mod exact;
 pub mod model;
