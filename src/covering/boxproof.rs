@@ -33,8 +33,10 @@
 use num_complex::Complex64 as C64;
 
 use super::family::Family;
-use super::inverse::invert_in_place;
-use super::round::{add_up, fro_from_sum, fro_up, gamma, mul_up, sqrt_up, sum_up, TINY, U};
+use super::inverse::{invert_in_place, SplitMatrix};
+use super::round::{
+    add_up, fro_from_sum, fro_up, gamma, inflate, mul_up, sqrt_up, sum_up, TINY, U,
+};
 
 /// A sparse matrix by columns: column j is its list of `(row, value)` nonzeros.
 type Columns = Vec<Vec<(usize, f64)>>;
@@ -74,20 +76,19 @@ impl Factor {
         }
     }
 
-    /// An upper bound of `|X A|_F` for the row-major `n x n` matrix `x` (Frobenius bound
-    /// `x_fro`).
-    fn product_bound(&self, x: &[C64], n: usize, x_fro: f64) -> f64 {
+    /// An upper bound of `|X A|_F` for the `n x n` matrix `x` (Frobenius bound `x_fro`).
+    fn product_bound(&self, x: &SplitMatrix, n: usize, x_fro: f64) -> f64 {
         let mut s = 0.0f64;
         for col in &self.cols {
             if col.is_empty() {
                 continue;
             }
             for i in 0..n {
-                let row = &x[i * n..i * n + n];
+                let (xr, xi) = (&x.re[i * n..i * n + n], &x.im[i * n..i * n + n]);
                 let (mut re, mut im) = (0.0f64, 0.0f64);
                 for &(k, v) in col {
-                    re += row[k].re * v;
-                    im += row[k].im * v;
+                    re += xr[k] * v;
+                    im += xi[k] * v;
                 }
                 s += re * re + im * im;
             }
@@ -154,18 +155,20 @@ impl Prepared {
 
 /// Scratch space of one thread.
 pub struct Workspace {
-    g: Vec<C64>,
-    x: Vec<C64>,
+    g: SplitMatrix,
+    x: SplitMatrix,
     swaps: Vec<usize>,
+    row: Vec<f64>,
 }
 
 impl Workspace {
     /// Space for `n x n` systems.
     pub fn new(n: usize) -> Workspace {
         Workspace {
-            g: vec![C64::new(0.0, 0.0); n * n],
-            x: vec![C64::new(0.0, 0.0); n * n],
+            g: SplitMatrix::zeros(n),
+            x: SplitMatrix::zeros(n),
             swaps: vec![0; n],
+            row: vec![0.0; 2 * n],
         }
     }
 }
@@ -213,7 +216,8 @@ impl BoxBound {
 /// `|G_hat - G0|_F`.
 fn form_center(p: &Prepared, w: &mut Workspace, omega_c: f64, zc: C64) -> (f64, f64) {
     let n = p.n;
-    w.g.iter_mut().for_each(|v| *v = C64::new(0.0, 0.0));
+    w.g.re.iter_mut().for_each(|v| *v = 0.0);
+    w.g.im.iter_mut().for_each(|v| *v = 0.0);
     let (mut g_sum, mut eps_sum, mut count) = (0.0f64, 0.0f64, 0usize);
     for (j, col) in p.g_cols.iter().enumerate() {
         for &(i, e, f) in col {
@@ -221,7 +225,8 @@ fn form_center(p: &Prepared, w: &mut Workspace, omega_c: f64, zc: C64) -> (f64, 
             let pi = zc.im * f;
             let re = -e - pr;
             let im = if i == j { omega_c - pi } else { -pi };
-            w.g[i * n + j] = C64::new(re, im);
+            w.g.re[i * n + j] = re;
+            w.g.im[i * n + j] = im;
             g_sum += re * re + im * im;
             let err = pr.abs() + re.abs() + pi.abs() + im.abs();
             eps_sum += err * err;
@@ -229,11 +234,8 @@ fn form_center(p: &Prepared, w: &mut Workspace, omega_c: f64, zc: C64) -> (f64, 
         }
     }
     let g_norm = fro_from_sum(g_sum, 2 * count);
-    // The sums of four magnitudes carry at most 3 roundings: a factor 1 + gamma_4 covers them.
-    let eps = add_up(
-        mul_up(mul_up(U, 1.0 + gamma(4)), fro_from_sum(eps_sum, count)),
-        TINY,
-    );
+    // Each sum of four magnitudes carries at most 3 roundings below its exact value.
+    let eps = add_up(mul_up(U, inflate(fro_from_sum(eps_sum, count), 3)), TINY);
     (g_norm, eps)
 }
 
@@ -243,14 +245,14 @@ fn residual_norm(p: &Prepared, w: &Workspace) -> f64 {
     let mut s = 0.0f64;
     for (j, col) in p.g_cols.iter().enumerate() {
         for i in 0..n {
-            let row = &w.x[i * n..i * n + n];
+            let (xr, xi) = (&w.x.re[i * n..i * n + n], &w.x.im[i * n..i * n + n]);
             let (mut re, mut im) = (f64::from(i == j), 0.0f64);
             for &(k, _, _) in col {
-                let (x, g) = (row[k], w.g[k * n + j]);
-                re -= x.re * g.re;
-                re += x.im * g.im;
-                im -= x.re * g.im;
-                im -= x.im * g.re;
+                let (gr, gi) = (w.g.re[k * n + j], w.g.im[k * n + j]);
+                re -= xr[k] * gr;
+                re += xi[k] * gi;
+                im -= xr[k] * gi;
+                im -= xi[k] * gr;
             }
             s += re * re + im * im;
         }
@@ -269,11 +271,12 @@ pub fn prove_box(
 ) -> BoxBound {
     let n = p.n;
     let (g_norm, eps_g) = form_center(p, w, omega_c, z.center);
-    w.x.copy_from_slice(&w.g);
-    if !invert_in_place(&mut w.x, n, &mut w.swaps) {
+    w.x.re.copy_from_slice(&w.g.re);
+    w.x.im.copy_from_slice(&w.g.im);
+    if !invert_in_place(&mut w.x, n, &mut w.swaps, &mut w.row) {
         return BoxBound::FAILED;
     }
-    let x_norm = fro_up(w.x.iter().flat_map(|v| [v.re, v.im]));
+    let x_norm = fro_up(w.x.re.iter().chain(&w.x.im).copied());
     if !x_norm.is_finite() {
         return BoxBound::FAILED;
     }

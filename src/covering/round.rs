@@ -24,13 +24,26 @@ pub const U: f64 = f64::EPSILON / 2.0;
 /// errs by at most `m 2^-1075`, and `sqrt(m 2^-1075) < 1e-150` for every `m < 10^140`.
 pub const TINY: f64 = 1e-150;
 
-/// `gamma_k = k u / (1 - k u)`, rounded up (Higham, Lemma 3.1). Infinite when `k u >= 1`.
+/// An upper bound of `gamma_k = k u / (1 - k u)` (Higham, Lemma 3.1), infinite beyond
+/// `k u = 10^-3`. For `k u <= 10^-3`, `1 / (1 - k u) <= 1.001001 < fl(1.002)`, and `k u` is
+/// exact (`k < 2^53` times a power of two), so `gamma_k <= k u fl(1.002)`, rounded up.
 pub fn gamma(k: usize) -> f64 {
-    let ku = (k as f64 * U).next_up();
-    if ku >= 1.0 {
+    let ku = k as f64 * U;
+    if !(ku <= 1e-3) {
         return f64::INFINITY;
     }
-    (ku / (1.0 - ku)).next_up().next_up()
+    mul_up(ku, 1.002)
+}
+
+/// An upper bound of `x / (1 - gamma_k)` for `x >= 0`: the exact value of a quantity whose
+/// floating-point value `x` was computed with relative error at most `gamma_k` below it.
+/// `1 / (1 - g) <= 1 + 2 g` for `g <= 1/2`.
+pub fn inflate(x: f64, k: usize) -> f64 {
+    let g = gamma(k);
+    if !(g <= 0.5) || x.is_nan() {
+        return f64::INFINITY;
+    }
+    mul_up(x, add_up(1.0, mul_up(2.0, g)))
 }
 
 /// An upper bound of `a + b` for `a, b >= 0`.
@@ -43,25 +56,16 @@ pub fn mul_up(a: f64, b: f64) -> f64 {
     (a * b).next_up()
 }
 
-/// An upper bound of `a / b` for `a >= 0`, `b > 0`.
-pub fn div_up(a: f64, b: f64) -> f64 {
-    (a / b).next_up()
-}
-
 /// An upper bound of `sqrt(a)` for `a >= 0` (IEEE square root is correctly rounded).
 pub fn sqrt_up(a: f64) -> f64 {
     a.sqrt().next_up()
 }
 
 /// An upper bound of the exact sum of `m` nonnegative terms whose floating-point sum (any
-/// order) is `s`: `exact <= s / (1 - gamma_{m-1})` (each term is perturbed by at most
-/// `m - 1` roundings, all of the same sign), plus [`TINY`].
+/// order) is `s`: the sum of nonnegative terms with at most `m - 1` roundings each is at least
+/// `(1 - gamma_m)` times the exact sum, so `exact <= inflate(s, m)`; plus [`TINY`].
 pub fn sum_up(s: f64, m: usize) -> f64 {
-    let g = gamma(m);
-    if g >= 1.0 || s.is_nan() {
-        return f64::INFINITY;
-    }
-    add_up(div_up(s, (1.0 - g).next_down()), TINY)
+    add_up(inflate(s, m), TINY)
 }
 
 /// An upper bound of the Frobenius norm `sqrt(sum x_i^2)` of the values (each `x_i` exact).
@@ -93,7 +97,9 @@ mod tests {
         // 0.1 + 0.2 = 0.30000000000000001665... exactly (of the binary64 inputs); the rounded
         // sum is 0.30000000000000004441; next_up is above both.
         assert!(add_up(0.1, 0.2) > 0.1 + 0.2);
-        assert!(gamma(10) > 10.0 * U && gamma(10) < 10.000_001 * U);
+        let g = gamma(10);
+        assert!(g > 10.0 * U / (1.0 - 10.0 * U) && g < 10.03 * U, "{g:e}");
+        assert!(inflate(1.0, 10) > 1.0 + 10.0 * U);
         assert_eq!(gamma(usize::MAX), f64::INFINITY);
         let f = fro_up([3.0, 4.0].into_iter());
         assert!((5.0..5.000_000_001).contains(&f));
