@@ -170,7 +170,7 @@ fn fig2_decomposed(tau: f64) {
     let h = 0.999 * tau;
     let s = CoveringSettings::default();
     let t = Instant::now();
-    let (mut boxes, mut blocks) = (0, 0);
+    let (mut boxes, mut leaves, mut blocks) = (0, 0, 0);
     for b in &st.blocks {
         match b.kind {
             BlockKind::Mode { mu, b: gain, error } => {
@@ -185,18 +185,20 @@ fn fig2_decomposed(tau: f64) {
                 let c = build_mode_covering(&m, h, &s).expect("mode covering");
                 check_mode_covering(&m, h, &c).expect("mode check");
                 boxes += c.nodes.len();
+                leaves += c.leaves();
             }
             _ => {
                 let c = build_covering(&b.system.e, &b.system.f, h, &s).expect("block covering");
                 check_covering(&b.system.e, &b.system.f, h, &c).expect("block check");
                 boxes += c.nodes.len();
+                leaves += c.leaves();
             }
         }
         blocks += 1;
     }
     let el = t.elapsed().as_secs_f64();
     println!(
-        "{:<34} {blocks} blocks, {boxes} boxes in all, build + check {el:.4} s  {}",
+        "{:<34} {blocks} blocks, {boxes} boxes ({leaves} leaves) in all, build + check {el:.4} s  {}",
         "fig2 decomposed (every block)",
         verdict(el, Some(0.03))
     );
