@@ -72,7 +72,7 @@ impl Factor {
         Factor {
             cols,
             fro: fro_of(m),
-            rounding: mul_up(SQRT_2_UP, gamma(terms.max(1))),
+            rounding: mul_up(sqrt_2_up(), gamma(terms.max(1))),
         }
     }
 
@@ -100,8 +100,10 @@ impl Factor {
     }
 }
 
-/// `sqrt(2)` rounded up.
-const SQRT_2_UP: f64 = 1.414_213_562_373_095_2;
+/// `sqrt(2)` rounded up (`fl(sqrt 2)` is already above it; the successor is certainly).
+fn sqrt_2_up() -> f64 {
+    std::f64::consts::SQRT_2.next_up()
+}
 
 /// A family prepared for box proofs: sparse patterns and norms computed once.
 pub struct Prepared {
@@ -134,7 +136,7 @@ impl Prepared {
         Prepared {
             n,
             g_cols,
-            residual_rounding: mul_up(SQRT_2_UP, gamma(2 * m + 1)),
+            residual_rounding: mul_up(sqrt_2_up(), gamma(2 * m + 1)),
             f0: Factor::of(&fam.f),
             directions: fam
                 .directions
@@ -301,7 +303,7 @@ pub fn prove_box(
         xf_norm,
         fixed,
     };
-    if !(variation < 1.0) {
+    if variation.is_nan() || variation >= 1.0 {
         return out(variation, fixed);
     }
     let r_norm = residual_norm(p, w);

@@ -157,7 +157,9 @@ impl Search<'_> {
         if b.proven() {
             return Decision::Proven;
         }
-        if p.depth >= MAX_DEPTH || (p.depth >= HOPELESS_DEPTH && !(b.fixed < 1.0)) {
+        if p.depth >= MAX_DEPTH
+            || (p.depth >= HOPELESS_DEPTH && (b.fixed.is_nan() || b.fixed >= 1.0))
+        {
             return Decision::Floor;
         }
         let first = self.chart.split_axis(&g, &b, &p.rect, &self.root);

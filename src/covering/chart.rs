@@ -171,7 +171,9 @@ mod tests {
         assert!(!Chart::Delay.outside(&above, h));
         let root = Chart::Phase.root(10.0, 2.0);
         assert_eq!(root.second.1, TWO_PI_UP);
-        assert!(TWO_PI_UP > 2.0 * std::f64::consts::PI);
+        // 2 pi = 2 fl(pi) + 2.449e-16 + ..., below the successor of 2 fl(pi) (ulp 8.9e-16).
+        let two_pi = std::hint::black_box(2.0 * std::f64::consts::PI);
+        assert_eq!(TWO_PI_UP, two_pi.next_up());
         assert_eq!(Chart::Phase.root(1.0, 2.0).second.1, 2.0f64.next_up());
         assert_eq!(Chart::Delay.root(10.0, 2.0).second, (0.0, 2.0));
     }

@@ -29,7 +29,7 @@ pub const TINY: f64 = 1e-150;
 /// exact (`k < 2^53` times a power of two), so `gamma_k <= k u fl(1.002)`, rounded up.
 pub fn gamma(k: usize) -> f64 {
     let ku = k as f64 * U;
-    if !(ku <= 1e-3) {
+    if ku.is_nan() || ku > 1e-3 {
         return f64::INFINITY;
     }
     mul_up(ku, 1.002)
@@ -40,7 +40,7 @@ pub fn gamma(k: usize) -> f64 {
 /// `1 / (1 - g) <= 1 + 2 g` for `g <= 1/2`.
 pub fn inflate(x: f64, k: usize) -> f64 {
     let g = gamma(k);
-    if !(g <= 0.5) || x.is_nan() {
+    if g > 0.5 || x.is_nan() {
         return f64::INFINITY;
     }
     mul_up(x, add_up(1.0, mul_up(2.0, g)))

@@ -145,6 +145,32 @@ fn a_tampered_covering_is_rejected_with_the_reason() {
     };
     let err = check_covering(&e, &f, h, &lazy).unwrap_err();
     assert!(matches!(err, CoveringError::Box { index: 0, .. }), "{err}");
+    for bad in [f64::NAN, f64::INFINITY] {
+        let odd = Covering {
+            omega: bad,
+            ..c.clone()
+        };
+        assert!(matches!(
+            check_covering(&e, &f, h, &odd),
+            Err(CoveringError::Omega { .. })
+        ));
+    }
+    // The tree read in the other chart describes other boxes: refused, not reinterpreted.
+    let other = Covering {
+        chart: Chart::Delay,
+        ..c.clone()
+    };
+    assert!(check_covering(&e, &f, h, &other).is_err());
+    let d = build_covering(&e, &f, h, &settings(Chart::Delay)).unwrap();
+    check_covering(&e, &f, h, &d).unwrap();
+    let mut marked = d.clone();
+    let leaf = d.nodes.iter().position(|n| *n == Node::Leaf).unwrap();
+    marked.nodes[leaf] = Node::Outside;
+    let err = check_covering(&e, &f, h, &marked).unwrap_err().to_string();
+    assert!(
+        err.contains("delay chart covers its whole rectangle"),
+        "{err}"
+    );
     // Packing round-trips; a wrong node count is refused.
     let back = Covering::from_packed(c.chart, c.omega, c.h, &c.packed(), c.nodes.len()).unwrap();
     assert_eq!(back, c);
@@ -336,6 +362,43 @@ proptest::proptest! {
                     let forged = Covering { h: high, ..c };
                     proptest::prop_assert!(check_covering(&e, &f, high, &forged).is_err());
                 }
+            }
+        }
+    }
+}
+
+proptest::proptest! {
+    #![proptest_config(proptest::test_runner::Config::with_cases(24))]
+
+    /// Soundness on random mode blocks (real and complex eigenvalues, tiny disks): never a
+    /// covering above the margin at the disk's centre; one below it, which checks.
+    #[test]
+    fn a_mode_disk_is_never_covered_above_its_centre_margin(
+        eta1 in 0.2f64..2.0,
+        eta2 in 0.2f64..2.0,
+        b in 0.0f64..1.5,
+        re in 0.1f64..4.0,
+        im in 0.0f64..2.0,
+        real in proptest::bool::ANY,
+    ) {
+        let center = C64::new(re, if real { 0.0 } else { im });
+        let mode = ModeFamily { eta1, eta2, b, center, radius: 1e-9, real };
+        let sys = crate::structure::blocks::disk_system(center, b, real, eta1, eta2);
+        let s = CoveringSettings { max_boxes: 400_000, ..CoveringSettings::default() };
+        match margin_of(&sys.e, &sys.f) {
+            DelayMargin::Finite(tau) => {
+                proptest::prop_assert!(build_mode_covering(&mode, 1.01 * tau, &s).is_err());
+                let c = build_mode_covering(&mode, 0.99 * tau, &s);
+                proptest::prop_assert!(c.is_ok(), "{:?}", c);
+                let c = c.unwrap();
+                proptest::prop_assert!(check_mode_covering(&mode, 0.99 * tau, &c).is_ok());
+            }
+            DelayMargin::Infinite => {
+                let c = build_mode_covering(&mode, 10.0, &s);
+                proptest::prop_assert!(c.is_ok(), "{:?}", c);
+            }
+            DelayMargin::Unstable => {
+                proptest::prop_assert!(build_mode_covering(&mode, 0.1, &s).is_err());
             }
         }
     }
