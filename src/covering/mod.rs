@@ -3,7 +3,7 @@
 //! tau}` is proven nonsingular (D-subdivision; docs/math.md section 5b).
 //!
 //! **Theorem.** For real `E, F` with `E + F` Hurwitz, if `G(omega, tau)` is nonsingular for
-//! every `omega in [0, Omega]` and `tau in [0, h]`, `Omega` at least `|E|_2 + |F|_2`, then
+//! every `omega in [0, Omega]` and `tau in [0, h]`, `Omega >= |E| + |F|` in an induced norm, then
 //! `w' = E w + F w(t - tau)` is asymptotically stable for every constant delay in `[0, h]`. (The
 //! roots move continuously with the delay and can only leave the left half-plane through the
 //! imaginary axis; `|omega| > Omega` cannot be a root; `omega < 0` is the mirror image.)
