@@ -23,7 +23,7 @@ use delaycert::model::generators::{random_geometric, Controller, Pinning};
 use delaycert::model::{DelaySystem, Fleet, Formulation};
 use delaycert::spectral::{delay_margin, fleet_delay_margin, DelayMargin, MarginSettings};
 use delaycert::structure::eigen::eig_complex;
-use delaycert::structure::{BlockKind, Structure};
+use delaycert::structure::{FactorKind, Structure};
 use faer::linalg::solvers::Solve;
 use faer::Mat;
 use num_complex::Complex64 as C64;
@@ -171,9 +171,9 @@ fn fig2_decomposed(tau: f64) {
     let s = CoveringSettings::default();
     let t = Instant::now();
     let (mut boxes, mut leaves, mut blocks) = (0, 0, 0);
-    for b in &st.blocks {
+    for b in &st.factors {
         match b.kind {
-            BlockKind::Mode { mu, b: gain, error } => {
+            FactorKind::Mode { mu, b: gain, error } => {
                 let m = ModeFamily {
                     eta1: fleet.eta1,
                     eta2: fleet.eta2,

@@ -9,7 +9,7 @@ use std::process::ExitCode;
 use super::args::{GainArgs, LoadArgs};
 use super::error::{EXIT_INCONCLUSIVE, EXIT_NO, EXIT_OK};
 use super::{emit, note, CliError};
-use delaycert::criteria::search::SearchSettings;
+use delaycert::criteria::ksection::SearchSettings;
 use delaycert::criteria::{DelayClass, Registry, SdpOptions};
 use delaycert::model::{Formulation, Plant};
 use delaycert::pipeline::certify::CertifyRun;
@@ -147,7 +147,7 @@ impl CertifyArgs {
                 threshold: self.strictness,
                 verbose: self.verbose,
                 max_memory: Some(self.memory_limit()? / self.parallel.max(1) as u64),
-                deadline: None,
+                ..SdpOptions::default()
             },
             search: SearchSettings {
                 tolerance: self.tolerance,
@@ -488,8 +488,8 @@ fn ladder_text(l: &delaycert::pipeline::ladder::Ladder) -> String {
     };
     let _ = writeln!(
         s,
-        "  ladder       best for {} delays: {target}, budget {} s, {:.1} s in all",
-        l.class, l.budget, l.seconds
+        "  ladder       best for {} delays: {target}, budget {} s",
+        l.class, l.budget
     );
     let _ = writeln!(
         s,
@@ -516,6 +516,24 @@ fn ladder_text(l: &delaycert::pipeline::ladder::Ladder) -> String {
             rung.spec, certified, ratio, rung.solves, rung.seconds,
         );
     }
+    if let Some(o) = l.others {
+        let kept = l
+            .best
+            .map_or("the strongest rung", |i| l.rungs[i].spec.as_str());
+        let _ = writeln!(
+            s,
+            "               the other {} blocks with {kept}: {}, {:.2} s",
+            o.blocks,
+            solves(o.solves),
+            o.seconds
+        );
+    }
+    let _ = writeln!(
+        s,
+        "               in all: {}, {:.2} s",
+        solves(l.solves()),
+        l.seconds
+    );
     s
 }
 
@@ -695,7 +713,7 @@ pub fn error_output(format: CertifyFormat, message: &str) -> String {
 fn undecided_line(tag: &str, t: f64, detail: &str) -> String {
     format!(
         "  undecided    {tag}the solver could not decide at {} s (treated as not certified): {detail}",
-        delaycert::simulate::format::short(t)
+        delaycert::format::short(t)
     )
 }
 
@@ -714,17 +732,17 @@ mod tests {
             f: faer::mat![[-1.0, 0.0], [-1.0, -1.0]],
             formulation: Formulation::General,
         };
-        let settings = delaycert::criteria::lkf::SdpSettings {
+        let settings = delaycert::criteria::settings::LmiSettings {
             max_iter: 1,
-            ..Default::default()
+            ..delaycert::criteria::settings::LmiSettings::lkf()
         };
         let bl = delaycert::criteria::bessel_legendre::BesselLegendre::new(
             8,
             delaycert::criteria::bessel_legendre::Family::Hierarchy,
             settings,
         );
-        let probe = delaycert::criteria::certify::probe(&sys, &bl, t);
-        let delaycert::criteria::search::ProbeResult::Inconclusive { detail } = &probe.result
+        let probe = delaycert::criteria::proven_search::probe(&sys, &bl, t);
+        let delaycert::criteria::ksection::ProbeResult::Inconclusive { detail } = &probe.result
         else {
             panic!("one solver iteration cannot decide: {:?}", probe.result);
         };

@@ -205,7 +205,7 @@ pub struct ModeFamily {
 impl ModeFamily {
     /// The [`Family`] of the block: the nominal block at the centre in binary64 (entries
     /// `-eta2 (alpha + b)`, `-eta2 (-beta)`, `-eta1 alpha`, ... formed exactly as
-    /// `structure::blocks::disk_system` forms them, so the nominal is bit for bit the block of a
+    /// `structure::factors::disk_system` forms them, so the nominal is bit for bit the block of a
     /// certificate), the directions `dE/dalpha, dF/dalpha` (and `d/dbeta` for a pair), which are
     /// exact (`-eta2`, `-eta1` and zeros), and slacks bounding the rounding of the nominal's
     /// entries: `fl(eta2 fl(alpha + b))` is within `eta2 u |fl(alpha + b)| + u |entry|` of
@@ -291,7 +291,7 @@ impl ModeFamily {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::structure::blocks::disk_system;
+    use crate::structure::factors::disk_system;
 
     #[test]
     fn the_mode_family_is_the_certificate_block_bit_for_bit() {

@@ -214,7 +214,7 @@ fn a_mode_disk_is_proven_for_every_eigenvalue_in_it() {
         real,
     };
     let margin = |mu: C64, real: bool| {
-        let s = crate::structure::blocks::disk_system(mu, 0.8, real, 0.73, 1.02);
+        let s = crate::structure::factors::disk_system(mu, 0.8, real, 0.73, 1.02);
         match margin_of(&s.e, &s.f) {
             DelayMargin::Finite(t) => t,
             other => panic!("{other:?}"),
@@ -383,7 +383,7 @@ proptest::proptest! {
     ) {
         let center = C64::new(re, if real { 0.0 } else { im });
         let mode = ModeFamily { eta1, eta2, b, center, radius: 1e-9, real };
-        let sys = crate::structure::blocks::disk_system(center, b, real, eta1, eta2);
+        let sys = crate::structure::factors::disk_system(center, b, real, eta1, eta2);
         let s = CoveringSettings { max_boxes: 400_000, ..CoveringSettings::default() };
         match margin_of(&sys.e, &sys.f) {
             DelayMargin::Finite(tau) => {

@@ -21,14 +21,15 @@ pub mod ladder;
 pub mod load;
 pub mod merge;
 pub mod sweep;
+pub mod verdict;
 pub mod verify;
 
 use std::fmt;
 
 use crate::model::ModelError;
+use crate::proof::VerifyError;
 use crate::simulate::SimError;
 use crate::spectral::SpectralError;
-use crate::verify::VerifyError;
 
 pub use certify::{certify, CertifyRequest, CertifyRun};
 pub use load::{load, GainOverrides, LoadRequest, Loaded, PinningOverride};

@@ -3,17 +3,19 @@
 //! reason, malformed input, and the binary's exit codes and messages.
 #![allow(non_snake_case)]
 
-use delaycert::criteria::eq66::lmi::{self as eq66, Eq66Outcome, Eq66Settings};
+use delaycert::criteria::eq66::lmi::{self as eq66, Eq66Outcome};
 use delaycert::criteria::eq66::Eq66;
-use delaycert::criteria::search::SearchSettings;
+use delaycert::criteria::ksection::SearchSettings;
+use delaycert::criteria::settings::LmiSettings;
+use delaycert::criteria::Criterion;
 use delaycert::criteria::{Coverage, DelayClass};
 use delaycert::model::{DelaySystem, Formulation};
+use delaycert::proof::{
+    matrix_from_rows, system_from_rows, unknowns_from_rows, ProofOutcome, VerifyError,
+};
 use delaycert::report::{
     BlockCertificate, Certificate as ReportCertificate, ExactInfo, InputInfo, MarginValue, Report,
     SearchInfo, Settings, SystemSummary, Timing, ToolInfo, Verdict, REPORT_SCHEMA,
-};
-use delaycert::verify::{
-    matrix_from_rows, prove, system_from_rows, unknowns_from_rows, ProofOutcome, VerifyError,
 };
 use faer::{Mat, Side};
 use serde::Deserialize;
@@ -80,8 +82,11 @@ fn verify_certificate_detailed(
             .map(|(k, v)| (k.to_string(), v.clone()))
             .collect();
     let unknowns = unknowns_from_rows("certificate", &stored, sys.dim())?;
-    delaycert::verify::check_delay("certificate.delay", c.delay)?;
-    match prove(&Eq66::default(), &sys, at, &unknowns).map_err(|e| e.within("certificate"))? {
+    delaycert::proof::check_delay("certificate.delay", c.delay)?;
+    match Eq66::default()
+        .prove(&sys, at, &unknowns)
+        .map_err(|e| e.within("certificate"))?
+    {
         ProofOutcome::Proven(p) => {
             let b = |k: usize| p.bounds[k].lower;
             Ok((
@@ -117,7 +122,7 @@ fn verify_certificate(c: &Certificate, at: f64) -> Result<Outcome, VerifyError> 
 
 /// An eq. 66 certificate from Clarabel at `tau` (the test fails if the solver finds none).
 fn certificate(sys: &DelaySystem, tau: f64) -> Certificate {
-    match eq66::solve(sys, tau, &Eq66Settings::default()) {
+    match eq66::solve(sys, tau, &LmiSettings::eq66()) {
         Eq66Outcome::Feasible(s) => Certificate {
             delay: tau,
             P: rows(&s.p),

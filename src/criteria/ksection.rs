@@ -3,7 +3,7 @@
 //! Feasibility of eq. 66 is monotone in the delay (docs/math.md section 4: a certificate at `h` is a
 //! certificate for every delay in `(0, h]`), so the certified set is an interval `(0, tau_cert)`
 //! and bracketing is exact. The search keeps a bracket `[lower, upper]` where `lower` is the
-//! largest delay whose certificate has been *proven* by [`crate::verify`] (never merely claimed by
+//! largest delay whose certificate has been *proven* by [`crate::proof`] (never merely claimed by
 //! the solver) and `upper` is the smallest delay that was not certified. When the exact delay
 //! margin `tau*` is known it is the initial `upper`: no sound certificate reaches it, so that end
 //! of the bracket costs no solve.
@@ -34,6 +34,18 @@ pub enum ProbeResult {
     /// The run was told to stop (time limit, interrupt) before or during this probe: the search
     /// ends with what it has proven so far.
     Stopped,
+}
+
+impl ProbeResult {
+    /// The outcome in words, for progress lines (`certified (solver margin 1.2e-3)`).
+    pub fn describe(&self) -> String {
+        match self {
+            ProbeResult::Proven { margin } => format!("certified (solver margin {margin:.3e})"),
+            ProbeResult::NotCertified { .. } => "not certified".to_string(),
+            ProbeResult::Inconclusive { detail } => format!("inconclusive ({detail})"),
+            ProbeResult::Stopped => "stopped".to_string(),
+        }
+    }
 }
 
 /// Settings of the bracket search.
@@ -95,6 +107,20 @@ pub struct SearchOutcome {
 }
 
 impl SearchOutcome {
+    /// The search of a system unstable without delay: nothing certifiable, decided without a
+    /// probe.
+    pub fn settled_at_zero() -> SearchOutcome {
+        SearchOutcome {
+            lower: 0.0,
+            upper: 0.0,
+            probes: 0,
+            trace: Vec::new(),
+            inconclusive: Vec::new(),
+            converged: true,
+            stopped: false,
+        }
+    }
+
     /// The smallest probed delay that the solver decided is not certifiable (infinity when
     /// none). By monotonicity nothing above it can be certified, so an undecided probe above it
     /// changes no answer. Refused candidates (no margin) and undecided probes do not count.
