@@ -35,6 +35,8 @@
 //! - [`spectral`]: exact delay margin, crossings, rightmost characteristic roots, the decision
 //!   of stability at `tau = 0`;
 //! - [`simulate`]: delay-differential-equation integrator, linear and ship models;
+//! - [`covering`]: the frequency-domain proof of a constant-delay interval (D-subdivision
+//!   covering of the frequency-phase region, built and independently checked);
 //! - [`conditions`]: the exact conditions a certificate is proven by (shared vocabulary of the
 //!   criteria and the proof);
 //! - [`proof`]: the solver-free proof of those conditions, for a system or a mode disk;
@@ -55,6 +57,8 @@ pub mod structure;
 pub mod spectral;
 
 pub mod simulate;
+
+pub mod covering;
 
 pub mod conditions;
 pub mod proof;

@@ -16,6 +16,7 @@ const LAYERS: &[&str] = &[
     "structure",
     "spectral",
     "simulate",
+    "covering",
     "conditions",
     "proof",
     "criteria",
