@@ -107,13 +107,13 @@ pub struct Estimate {
 
 /// Estimate solving `p` with [`crate::solve()`].
 pub fn estimate(p: &Problem, settings: &SolverSettings) -> Estimate {
-    estimate_with(p, settings, false)
+    estimate_with(p, settings, Form::AsGiven)
 }
 
 /// Estimate solving `p` with [`crate::strictly_feasible`] (its margin variable and the bound
 /// `t <= margin_cap` included).
 pub fn estimate_strict(p: &Problem, settings: &StrictSettings) -> Estimate {
-    estimate_with(p, &settings.solver, true)
+    estimate_with(p, &settings.solver, Form::Strict)
 }
 
 /// `bytes` for a person: `812 B`, `43.5 MiB`, `18.3 GiB` (powers of 1024, one decimal).
@@ -351,142 +351,195 @@ fn eliminate(unit: u64, alive: u64, adj: &mut [u64], cliques: &mut Vec<u64>) -> 
     alive & !unit
 }
 
-/// Predict how Clarabel's chordal decomposition splits an LMI (see the module text).
-fn analyse_lmi(m: &crate::problem::BlockMatrix, chordal: bool) -> LmiShape {
-    let side = m.dim();
-    let (rects, nnz) = rectangles(m);
-    if !chordal || side <= 1 || rects.len() > MAX_RECTANGLES {
-        return undecomposed(side, &rects, nnz);
-    }
-    // Classes of interchangeable indices: same membership (row side / column side) in every
-    // rectangle. Signature bit 2r: in the rows of rectangle r; bit 2r + 1: in its columns.
-    let mut sigs: Vec<u128> = Vec::new();
-    let mut sizes: Vec<usize> = Vec::new();
-    for (b, &nb) in m.sizes.iter().enumerate() {
-        for a in 0..nb {
-            let mut sig = 0u128;
-            for (r, rect) in rects.iter().enumerate() {
-                if rect.bi == b && rect.rows.get(a) {
-                    sig |= 1 << (2 * r);
-                }
-                if rect.bj == b && rect.cols.get(a) {
-                    sig |= 1 << (2 * r + 1);
-                }
-            }
-            match sigs.iter().position(|&s| s == sig) {
-                Some(c) => sizes[c] += 1,
-                None => {
-                    if sigs.len() == MAX_CLASSES {
-                        return undecomposed(side, &rects, nnz);
+/// The index classes of an LMI's pattern (indices that every rectangle treats alike) and the
+/// graph between them: two classes are adjacent when some rectangle holds one in its rows and
+/// the other in its columns.
+struct ClassGraph {
+    /// Indices in each class.
+    sizes: Vec<usize>,
+    /// Rectangles whose rows hold the class (bit r).
+    rm: Vec<u64>,
+    /// Rectangles whose columns hold the class (bit r).
+    cm: Vec<u64>,
+    /// Adjacency (bit b: adjacent to class b).
+    adj: Vec<u64>,
+}
+
+impl ClassGraph {
+    /// The classes of `m`'s indices and their graph; None when the pattern has too many classes
+    /// or a class that would not be a clique (the caller then takes the LMI undecomposed, an
+    /// overestimate).
+    fn of(m: &crate::problem::BlockMatrix, rects: &[Rect]) -> Option<ClassGraph> {
+        // Signature bit 2r: in the rows of rectangle r; bit 2r + 1: in its columns.
+        let mut sigs: Vec<u128> = Vec::new();
+        let mut sizes: Vec<usize> = Vec::new();
+        for (b, &nb) in m.sizes.iter().enumerate() {
+            for a in 0..nb {
+                let mut sig = 0u128;
+                for (r, rect) in rects.iter().enumerate() {
+                    if rect.bi == b && rect.rows.get(a) {
+                        sig |= 1 << (2 * r);
                     }
-                    sigs.push(sig);
-                    sizes.push(1);
+                    if rect.bj == b && rect.cols.get(a) {
+                        sig |= 1 << (2 * r + 1);
+                    }
+                }
+                match sigs.iter().position(|&s| s == sig) {
+                    Some(c) => sizes[c] += 1,
+                    None if sigs.len() == MAX_CLASSES => return None,
+                    None => {
+                        sigs.push(sig);
+                        sizes.push(1);
+                    }
                 }
             }
         }
-    }
-    let k = sigs.len();
-    let row_mask =
-        |s: u128| -> u64 { (0..64).fold(0u64, |acc, r| acc | (((s >> (2 * r)) & 1) as u64) << r) };
-    let col_mask = |s: u128| -> u64 {
-        (0..64).fold(0u64, |acc, r| acc | (((s >> (2 * r + 1)) & 1) as u64) << r)
-    };
-    let (rm, cm): (Vec<u64>, Vec<u64>) = sigs.iter().map(|&s| (row_mask(s), col_mask(s))).unzip();
-    let mut adj = vec![0u64; k];
-    for a in 0..k {
-        // A class whose indices are not adjacent to each other (they are only ever on one
-        // side of the rectangles that hold them) would give one clique per index; it is
-        // taken as a clique instead (an overestimate), except a single index.
-        if sizes[a] > 1 && rm[a] & cm[a] == 0 {
-            return undecomposed(side, &rects, nnz);
-        }
-        for b in 0..k {
-            if a != b && (rm[a] & cm[b] != 0 || cm[a] & rm[b] != 0) {
-                adj[a] |= 1 << b;
+        let bits = |s: u128, side: u32| -> u64 {
+            (0..64).fold(0u64, |acc, r| {
+                acc | (((s >> (2 * r + side)) & 1) as u64) << r
+            })
+        };
+        let (rm, cm): (Vec<u64>, Vec<u64>) = sigs.iter().map(|&s| (bits(s, 0), bits(s, 1))).unzip();
+        let k = sigs.len();
+        let mut adj = vec![0u64; k];
+        for a in 0..k {
+            // A class whose indices are not adjacent to each other (they are only ever on one
+            // side of the rectangles that hold them) would give one clique per index; it is
+            // taken as a clique instead (an overestimate), except a single index.
+            if sizes[a] > 1 && rm[a] & cm[a] == 0 {
+                return None;
+            }
+            for b in 0..k {
+                if a != b && (rm[a] & cm[b] != 0 || cm[a] & rm[b] != 0) {
+                    adj[a] |= 1 << b;
+                }
             }
         }
+        Some(ClassGraph { sizes, rm, cm, adj })
     }
-    let all: u64 = if k == 64 { u64::MAX } else { (1u64 << k) - 1 };
-    if (0..k).all(|a| adj[a] | (1 << a) == all) {
-        return undecomposed(side, &rects, nnz); // dense: Clarabel leaves it alone
-    }
-    // Clarabel orders the pattern with AMD (SuiteSparse defaults): an index whose degree
-    // exceeds max(16, 10 sqrt(side)) is "dense" and ordered last, and the other indices are
-    // ordered on the graph without the dense ones, where indices that become
-    // indistinguishable are eliminated together (mass elimination). Both are reproduced on
-    // the classes: dense classes go last, and non-dense classes with the same closed
-    // neighbourhood among the non-dense ones form one unit, whose clique is the unit with all
-    // its neighbours (dense ones included).
-    let threshold = ((10.0 * (side as f64).sqrt()) as usize).max(16).min(side);
-    let mut dense = 0u64;
-    for a in 0..k {
-        if weight(adj[a], &sizes) + sizes[a] - 1 > threshold {
-            dense |= 1 << a;
+
+    /// Every class.
+    fn all(&self) -> u64 {
+        let k = self.sizes.len();
+        if k == 64 {
+            u64::MAX
+        } else {
+            (1u64 << k) - 1
         }
     }
-    let sparse = all & !dense;
-    let neighbours = |unit: u64, adj: &[u64]| -> u64 {
-        let mut nb = 0u64;
-        let mut rest = unit;
+
+    /// Every class is adjacent to every other: Clarabel leaves a dense LMI alone.
+    fn complete(&self) -> bool {
+        let all = self.all();
+        (0..self.sizes.len()).all(|a| self.adj[a] | (1 << a) == all)
+    }
+
+    /// The cliques of the elimination Clarabel performs. It orders the pattern with AMD
+    /// (SuiteSparse defaults): an index whose degree exceeds max(16, 10 sqrt(side)) is "dense"
+    /// and ordered last, and the other indices are ordered on the graph without the dense ones,
+    /// where indices that become indistinguishable are eliminated together (mass elimination).
+    /// Both are reproduced on the classes: dense classes go last, and non-dense classes with
+    /// the same closed neighbourhood among the non-dense ones form one unit, whose clique is the
+    /// unit with all its neighbours (dense ones included). Units are taken by minimum fill,
+    /// then minimum degree (both without the dense classes), then index.
+    fn elimination_cliques(&self, side: usize) -> Vec<u64> {
+        let sizes = &self.sizes;
+        let mut adj = self.adj.clone();
+        let threshold = ((10.0 * (side as f64).sqrt()) as usize).max(16).min(side);
+        let mut dense = 0u64;
+        for a in 0..sizes.len() {
+            if weight(adj[a], sizes) + sizes[a] - 1 > threshold {
+                dense |= 1 << a;
+            }
+        }
+        let sparse = self.all() & !dense;
+        let mut alive = self.all();
+        let mut cliques: Vec<u64> = Vec::new();
+        while alive & sparse != 0 {
+            let Some(unit) = next_unit(&adj, sizes, alive & sparse) else {
+                break;
+            };
+            alive = eliminate(unit, alive, &mut adj, &mut cliques);
+        }
+        while alive != 0 {
+            let c = alive.trailing_zeros() as usize;
+            alive = eliminate(1 << c, alive, &mut adj, &mut cliques);
+        }
+        cliques
+    }
+
+    /// The unknowns of the rectangles class `c` lies in.
+    fn class_vars(&self, c: usize, rects: &[Rect]) -> Vec<VarKey> {
+        let mut vars = Vec::new();
+        for (r, rect) in rects.iter().enumerate() {
+            if (self.rm[c] | self.cm[c]) >> r & 1 == 1 {
+                for &v in &rect.vars {
+                    add_var(&mut vars, v);
+                }
+            }
+        }
+        vars
+    }
+}
+
+/// The classes adjacent to some class of `unit`, outside it.
+fn neighbours(unit: u64, adj: &[u64]) -> u64 {
+    let mut nb = 0u64;
+    let mut rest = unit;
+    while rest != 0 {
+        let c = rest.trailing_zeros() as usize;
+        rest &= rest - 1;
+        nb |= adj[c];
+    }
+    nb & !unit
+}
+
+/// The unit AMD eliminates next among the classes `live` (alive and not dense): classes grouped
+/// by their closed neighbourhood in `live`, the one of least fill, then least degree, then
+/// lowest index.
+fn next_unit(adj: &[u64], sizes: &[usize], live: u64) -> Option<u64> {
+    let mut units: Vec<(u64, u64)> = Vec::new(); // (closed neighbourhood, unit)
+    let mut rest = live;
+    while rest != 0 {
+        let c = rest.trailing_zeros() as usize;
+        rest &= rest - 1;
+        let closed = (adj[c] | (1 << c)) & live;
+        match units.iter_mut().find(|u| u.0 == closed) {
+            Some(u) => u.1 |= 1 << c,
+            None => units.push((closed, 1 << c)),
+        }
+    }
+    let mut best: Option<(usize, usize, u64)> = None; // (fill, degree, unit)
+    for &(_, unit) in &units {
+        let nb = neighbours(unit, adj) & live;
+        let mut fill = 0usize;
+        let mut rest = nb;
         while rest != 0 {
-            let c = rest.trailing_zeros() as usize;
+            let x = rest.trailing_zeros() as usize;
             rest &= rest - 1;
-            nb |= adj[c];
+            // Pairs (x, y), y after x in nb, that are not adjacent yet.
+            let missing = rest & !adj[x];
+            fill = fill.saturating_add(sizes[x].saturating_mul(weight(missing, sizes)));
         }
-        nb & !unit
-    };
-    // Elimination: units of non-dense classes by minimum fill, then minimum degree (both on
-    // the graph without the dense classes), then index; then the dense classes, one by one.
-    let mut alive = all;
-    let mut cliques: Vec<u64> = Vec::new();
-    while alive & sparse != 0 {
-        // Units: alive non-dense classes grouped by their closed non-dense neighbourhood.
-        let mut units: Vec<(u64, u64)> = Vec::new(); // (closed neighbourhood, unit)
-        let mut rest = alive & sparse;
-        while rest != 0 {
-            let c = rest.trailing_zeros() as usize;
-            rest &= rest - 1;
-            let closed = (adj[c] | (1 << c)) & alive & sparse;
-            match units.iter_mut().find(|u| u.0 == closed) {
-                Some(u) => u.1 |= 1 << c,
-                None => units.push((closed, 1 << c)),
-            }
+        let key = (fill, weight(nb, sizes), unit);
+        if best.is_none_or(|b| {
+            (key.0, key.1, key.2.trailing_zeros()) < (b.0, b.1, b.2.trailing_zeros())
+        }) {
+            best = Some(key);
         }
-        let mut best: Option<(usize, usize, u64)> = None; // (fill, degree, unit)
-        for &(_, unit) in &units {
-            let nb = neighbours(unit, &adj) & alive & sparse;
-            let mut fill = 0usize;
-            let mut rest = nb;
-            while rest != 0 {
-                let x = rest.trailing_zeros() as usize;
-                rest &= rest - 1;
-                // Pairs (x, y), y after x in nb, that are not adjacent yet.
-                let missing = rest & !adj[x];
-                fill = fill.saturating_add(sizes[x].saturating_mul(weight(missing, &sizes)));
-            }
-            let key = (fill, weight(nb, &sizes), unit);
-            if best.is_none_or(|b| {
-                (key.0, key.1, key.2.trailing_zeros()) < (b.0, b.1, b.2.trailing_zeros())
-            }) {
-                best = Some(key);
-            }
-        }
-        let Some((_, _, unit)) = best else { break };
-        alive = eliminate(unit, alive, &mut adj, &mut cliques);
     }
-    while alive != 0 {
-        let c = alive.trailing_zeros() as usize;
-        alive = eliminate(1 << c, alive, &mut adj, &mut cliques);
-    }
-    // Maximal cliques.
+    best.map(|(_, _, unit)| unit)
+}
+
+/// The maximal cliques among `cliques`, then Clarabel's clique-graph merge: the overlapping
+/// pair with the largest `|C1|^3 + |C2|^3 - |C1 u C2|^3`, while that is >= 0.
+fn merged_cliques(cliques: &[u64], sizes: &[usize]) -> Vec<u64> {
     let mut maximal: Vec<u64> = Vec::new();
-    for &c in &cliques {
+    for &c in cliques {
         if !cliques.iter().any(|&d| d != c && c & d == c) && !maximal.contains(&c) {
             maximal.push(c);
         }
     }
-    // Clarabel's clique-graph merge: the overlapping pair with the largest
-    // |C1|^3 + |C2|^3 - |C1 u C2|^3, while that is >= 0.
     loop {
         let mut best: Option<(i128, usize, usize)> = None;
         for i in 0..maximal.len() {
@@ -494,7 +547,7 @@ fn analyse_lmi(m: &crate::problem::BlockMatrix, chordal: bool) -> LmiShape {
                 if maximal[i] & maximal[j] == 0 {
                     continue;
                 }
-                let cube = |m: u64| (weight(m, &sizes) as i128).pow(3);
+                let cube = |m: u64| (weight(m, sizes) as i128).pow(3);
                 let w = cube(maximal[i]) + cube(maximal[j]) - cube(maximal[i] | maximal[j]);
                 if best.is_none_or(|b| w > b.0) {
                     best = Some((w, i, j));
@@ -507,13 +560,14 @@ fn analyse_lmi(m: &crate::problem::BlockMatrix, chordal: bool) -> LmiShape {
                 maximal.retain(|&c| c & u != c);
                 maximal.push(u);
             }
-            _ => break,
+            _ => return maximal,
         }
     }
-    if maximal.len() <= 1 {
-        return undecomposed(side, &rects, nnz);
-    }
-    // Clique tree: a maximum spanning forest of the overlap sizes (Prim).
+}
+
+/// The clique tree: a maximum spanning forest of the overlap sizes (Prim). Returns the overlap
+/// of each tree edge and the number of trees.
+fn clique_forest(maximal: &[u64], sizes: &[usize]) -> (Vec<usize>, usize) {
     let q = maximal.len();
     let mut in_tree = vec![false; q];
     let mut overlaps = Vec::new();
@@ -534,7 +588,7 @@ fn analyse_lmi(m: &crate::problem::BlockMatrix, chordal: bool) -> LmiShape {
                     if tb {
                         continue;
                     }
-                    let w = weight(maximal[a] & maximal[b], &sizes);
+                    let w = weight(maximal[a] & maximal[b], sizes);
                     if w > 0 && best.is_none_or(|x| w > x.0) {
                         best = Some((w, b));
                     }
@@ -545,18 +599,29 @@ fn analyse_lmi(m: &crate::problem::BlockMatrix, chordal: bool) -> LmiShape {
             overlaps.push(w);
         }
     }
-    // The unknowns of each clique: those of the rectangles its classes lie in.
-    let class_vars = |c: usize| -> Vec<VarKey> {
-        let mut vars = Vec::new();
-        for (r, rect) in rects.iter().enumerate() {
-            if (rm[c] | cm[c]) >> r & 1 == 1 {
-                for &v in &rect.vars {
-                    add_var(&mut vars, v);
-                }
-            }
-        }
-        vars
+    (overlaps, components)
+}
+
+/// Predict how Clarabel's chordal decomposition splits an LMI (see the module text): the index
+/// classes and their graph, the elimination's cliques, the merged maximal cliques, the clique
+/// forest, one cone per clique.
+fn analyse_lmi(m: &crate::problem::BlockMatrix, chordal: bool) -> LmiShape {
+    let side = m.dim();
+    let (rects, nnz) = rectangles(m);
+    if !chordal || side <= 1 || rects.len() > MAX_RECTANGLES {
+        return undecomposed(side, &rects, nnz);
+    }
+    let Some(g) = ClassGraph::of(m, &rects) else {
+        return undecomposed(side, &rects, nnz);
     };
+    if g.complete() {
+        return undecomposed(side, &rects, nnz);
+    }
+    let maximal = merged_cliques(&g.elimination_cliques(side), &g.sizes);
+    if maximal.len() <= 1 {
+        return undecomposed(side, &rects, nnz);
+    }
+    let (mut overlaps, components) = clique_forest(&maximal, &g.sizes);
     // Clarabel connects the components of a disconnected pattern by one artificial link each
     // (an entry between the last index of one component and the next), which makes a clique
     // of two indices overlapping each neighbour in one index.
@@ -570,12 +635,12 @@ fn analyse_lmi(m: &crate::problem::BlockMatrix, chordal: bool) -> LmiShape {
             while rest != 0 {
                 let c = rest.trailing_zeros() as usize;
                 rest &= rest - 1;
-                for v in class_vars(c) {
+                for v in g.class_vars(c, &rects) {
                     add_var(&mut vars, v);
                 }
             }
             Cone {
-                side: weight(cl, &sizes),
+                side: weight(cl, &g.sizes),
                 vars,
             }
         })
@@ -601,77 +666,97 @@ fn find(parent: &mut [usize], mut x: usize) -> usize {
     x
 }
 
-fn estimate_with(p: &Problem, settings: &SolverSettings, strict: bool) -> Estimate {
+/// Which problem is estimated: `p` as given, or the strict-feasibility problem
+/// [`crate::strictly_feasible`] builds from it (one margin unknown `t`, `t <= margin_cap`, every
+/// strict LMI shifted by `t I`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Form {
+    AsGiven,
+    Strict,
+}
+
+/// What the rows and cones of a problem add up to, before the factor model.
+#[derive(Default)]
+struct Tally {
+    /// Scalar rows (equalities, inequalities, matrix equalities' zero-cone rows).
+    scalar_rows: u64,
+    /// Constraint rows in all.
+    rows: u64,
+    /// Nonzeros of A.
+    nnz_a: u64,
+    /// Entries of the dense PSD blocks of the KKT system.
+    dense: u64,
+    /// Their upper triangles.
+    hs_triangle: u64,
+    /// Fill between the cones and the unknowns they touch.
+    cross: u64,
+    /// Flops of one factorisation.
+    flops: f64,
+    /// The side of every PSD cone after the chordal decomposition.
+    psd_cones: Vec<usize>,
+}
+
+/// Union-find over the matrix variables: the variables of one cone are joined.
+fn join(parent: &mut [usize], vars: &[VarKey]) {
+    let mut first = None;
+    for &v in vars {
+        if let VarKey::Sym(id) = v {
+            match first {
+                None => first = Some(id),
+                Some(f) => {
+                    let (a, b) = (find(parent, f), find(parent, id));
+                    parent[a] = b;
+                }
+            }
+        }
+    }
+}
+
+/// The scalar rows and the matrix equalities: their rows and nonzeros, and the variables the
+/// equalities couple.
+fn scalar_part(p: &Problem, form: Form, parent: &mut [usize], t: &mut Tally) {
     let sv = |n: usize| svec_len(n) as u64;
-    let n_sym = p.sym_sizes.len();
+    // Scalar rows: equalities, inequalities (and t <= margin_cap).
+    t.scalar_rows = (p.equalities.len() + p.nonneg.len()) as u64 + u64::from(form == Form::Strict);
+    for e in p.equalities.iter().chain(&p.nonneg) {
+        for term in &e.terms {
+            t.nnz_a = t.nnz_a.saturating_add(match term {
+                ScalarTerm::Trace { var, .. } => sv(var.n),
+                ScalarTerm::Scalar { .. } => 1,
+            });
+        }
+    }
+    for m in &p.mat_equalities {
+        let shape = analyse_lmi(m, false);
+        t.scalar_rows = t.scalar_rows.saturating_add(sv(m.dim()));
+        t.nnz_a = t.nnz_a.saturating_add(shape.nnz);
+        for c in &shape.cones {
+            join(parent, &c.vars);
+        }
+    }
+    t.rows = t.scalar_rows;
+}
+
+/// The cones of every LMI (`shapes`, with whether each is shifted by the margin): rows,
+/// nonzeros, dense blocks, fill and flops; each LMI's overlap unknowns join the component of
+/// its variables (`comp`, unknowns per component), or `loose` when it has none. Returns the
+/// loose overlap unknowns.
+fn cone_part(
+    p: &Problem,
+    shapes: &[(LmiShape, bool)],
+    parent: &mut [usize],
+    comp: &mut [u64],
+    t: &mut Tally,
+) -> u64 {
+    let sv = |n: usize| svec_len(n) as u64;
     let var_len = |v: VarKey| -> u64 {
         match v {
             VarKey::Sym(id) => sv(p.sym_sizes[id]),
             VarKey::Scalar(_) => 1,
         }
     };
-    let margin_vars = u64::from(strict);
-    // Scalar rows: equalities, inequalities (and t <= margin_cap).
-    let mut scalar_rows = (p.equalities.len() + p.nonneg.len()) as u64 + margin_vars;
-    let mut nnz_a = 0u64;
-    for e in p.equalities.iter().chain(&p.nonneg) {
-        for t in &e.terms {
-            nnz_a = nnz_a.saturating_add(match t {
-                ScalarTerm::Trace { var, .. } => sv(var.n),
-                ScalarTerm::Scalar { .. } => 1,
-            });
-        }
-    }
-    // Matrix equalities: zero-cone rows.
-    let mut parent: Vec<usize> = (0..n_sym).collect();
-    let join = |parent: &mut Vec<usize>, vars: &[VarKey]| {
-        let mut first = None;
-        for &v in vars {
-            if let VarKey::Sym(id) = v {
-                match first {
-                    None => first = Some(id),
-                    Some(f) => {
-                        let (a, b) = (find(parent, f), find(parent, id));
-                        parent[a] = b;
-                    }
-                }
-            }
-        }
-    };
-    for m in &p.mat_equalities {
-        let shape = analyse_lmi(m, false);
-        scalar_rows = scalar_rows.saturating_add(sv(m.dim()));
-        nnz_a = nnz_a.saturating_add(shape.nnz);
-        for c in &shape.cones {
-            join(&mut parent, &c.vars);
-        }
-    }
-    let mut shapes = Vec::with_capacity(p.lmis.len());
-    for l in &p.lmis {
-        let shape = analyse_lmi(&l.matrix, settings.chordal_decomposition);
-        for c in &shape.cones {
-            join(&mut parent, &c.vars);
-        }
-        shapes.push((shape, strict && l.sense.strict()));
-    }
-    let overlap_vars: u64 = shapes
-        .iter()
-        .flat_map(|(s, _)| s.overlaps.iter())
-        .map(|&o| sv(o))
-        .sum();
-    let unknowns = p.n_unknowns() as u64 + margin_vars + overlap_vars;
-    let mut rows = scalar_rows;
-    let (mut dense, mut hs_triangle, mut cross, mut flops) = (0u64, 0u64, 0u64, 0f64);
-    let mut psd_cones = Vec::new();
-    // Unknowns per component of the matrix variables coupled through cones; overlap unknowns
-    // join the component of their LMI.
-    let mut comp = vec![0u64; n_sym];
-    for id in 0..n_sym {
-        let r = find(&mut parent, id);
-        comp[r] = comp[r].saturating_add(sv(p.sym_sizes[id]));
-    }
     let mut loose_overlaps = 0u64;
-    for (shape, shifted) in &shapes {
+    for (shape, shifted) in shapes {
         let own_overlaps: u64 = shape.overlaps.iter().map(|&o| sv(o)).sum();
         let root = shape
             .cones
@@ -681,41 +766,86 @@ fn estimate_with(p: &Problem, settings: &SolverSettings, strict: bool) -> Estima
                 VarKey::Sym(id) => Some(id),
                 VarKey::Scalar(_) => None,
             })
-            .map(|id| find(&mut parent, id));
+            .map(|id| find(parent, id));
         match root {
             Some(r) => comp[r] = comp[r].saturating_add(own_overlaps),
             None => loose_overlaps = loose_overlaps.saturating_add(own_overlaps),
         }
-        nnz_a = nnz_a
+        t.nnz_a = t
+            .nnz_a
             .saturating_add(shape.nnz)
             .saturating_add(2 * own_overlaps);
         for c in &shape.cones {
             let s = sv(c.side);
-            psd_cones.push(c.side);
-            rows = rows.saturating_add(s);
-            dense = dense.saturating_add(s.saturating_mul(s));
-            hs_triangle = hs_triangle.saturating_add(s.saturating_mul(s + 1) / 2);
+            t.psd_cones.push(c.side);
+            t.rows = t.rows.saturating_add(s);
+            t.dense = t.dense.saturating_add(s.saturating_mul(s));
+            t.hs_triangle = t.hs_triangle.saturating_add(s.saturating_mul(s + 1) / 2);
             let touched: u64 = c.vars.iter().map(|&v| var_len(v)).sum::<u64>()
                 + u64::from(*shifted)
                 + own_overlaps;
-            cross = cross.saturating_add(s.saturating_mul(touched));
+            t.cross = t.cross.saturating_add(s.saturating_mul(touched));
             if *shifted {
-                nnz_a = nnz_a.saturating_add(c.side as u64);
+                t.nnz_a = t.nnz_a.saturating_add(c.side as u64);
             }
             let (sf, tf) = (s as f64, touched as f64);
-            flops += sf * sf * sf / 3.0 + sf * sf * tf;
+            t.flops += sf * sf * sf / 3.0 + sf * sf * tf;
         }
     }
+    loose_overlaps
+}
+
+/// The estimate of `p` (or of its strict-feasibility form) solved with `settings`: the rows and
+/// cones, the unknowns coupled through the cones, then the factor, memory and time models.
+fn estimate_with(p: &Problem, settings: &SolverSettings, form: Form) -> Estimate {
+    let sv = |n: usize| svec_len(n) as u64;
+    let n_sym = p.sym_sizes.len();
+    let margin_vars = u64::from(form == Form::Strict);
+    let mut tally = Tally::default();
+    let mut parent: Vec<usize> = (0..n_sym).collect();
+    scalar_part(p, form, &mut parent, &mut tally);
+    let mut shapes = Vec::with_capacity(p.lmis.len());
+    for l in &p.lmis {
+        let shape = analyse_lmi(&l.matrix, settings.chordal_decomposition);
+        for c in &shape.cones {
+            join(&mut parent, &c.vars);
+        }
+        shapes.push((shape, form == Form::Strict && l.sense.strict()));
+    }
+    let overlap_vars: u64 = shapes
+        .iter()
+        .flat_map(|(s, _)| s.overlaps.iter())
+        .map(|&o| sv(o))
+        .sum();
+    let unknowns = p.n_unknowns() as u64 + margin_vars + overlap_vars;
+    // Unknowns per component of the matrix variables coupled through cones; overlap unknowns
+    // join the component of their LMI.
+    let mut comp = vec![0u64; n_sym];
+    for id in 0..n_sym {
+        let r = find(&mut parent, id);
+        comp[r] = comp[r].saturating_add(sv(p.sym_sizes[id]));
+    }
+    let loose_overlaps = cone_part(p, &shapes, &mut parent, &mut comp, &mut tally);
     // Dense coupling of the unknowns that share cones, and the scalar unknowns and scalar
     // rows, which are dense rows of the factor.
     let mut coupled = 0u64;
     for (id, &c) in comp.iter().enumerate() {
         if find(&mut parent, id) == id {
             coupled = coupled.saturating_add(c.saturating_mul(c + 1) / 2);
-            flops += (c as f64).powi(3) / 3.0;
+            tally.flops += (c as f64).powi(3) / 3.0;
         }
     }
     coupled = coupled.saturating_add(loose_overlaps.saturating_mul(loose_overlaps + 1) / 2);
+    let Tally {
+        scalar_rows,
+        rows,
+        nnz_a,
+        dense,
+        hs_triangle,
+        cross,
+        flops,
+        psd_cones,
+    } = tally;
     let dense_rows = (p.n_scalars as u64 + margin_vars)
         .saturating_add(scalar_rows)
         .saturating_mul(unknowns.saturating_add(scalar_rows));
@@ -728,17 +858,13 @@ fn estimate_with(p: &Problem, settings: &SolverSettings, strict: bool) -> Estima
         .saturating_add(cross)
         .saturating_add(coupled)
         .saturating_add(dense_rows);
-    let scale = match settings.kkt {
-        KktSolver::FaerSupernodal => 1.0,
-        KktSolver::Qdldl => QDLDL_SCALE,
+    let (scale, per_flop) = match settings.kkt {
+        KktSolver::FaerSupernodal => (1.0, SECONDS_PER_FLOP_FAER),
+        KktSolver::Qdldl => (QDLDL_SCALE, SECONDS_PER_FLOP_QDLDL),
     };
     let peak = BASE_BYTES
         + scale
             * (BYTES_PER_DENSE_ENTRY * dense as f64 + BYTES_PER_FACTOR_NONZERO * factor_nnz as f64);
-    let per_flop = match settings.kkt {
-        KktSolver::FaerSupernodal => SECONDS_PER_FLOP_FAER,
-        KktSolver::Qdldl => SECONDS_PER_FLOP_QDLDL,
-    };
     let seconds_per_iteration = per_flop * flops;
     let iterations = f64::from(settings.max_iter.min(TYPICAL_ITERATIONS));
     Estimate {

@@ -139,47 +139,31 @@ impl Column {
     }
 }
 
-/// Lower `p` to Clarabel's form.
-pub fn lower(p: &Problem) -> Lowered {
-    let mut sym_offsets = Vec::with_capacity(p.sym_sizes.len());
-    let mut n = 0;
-    for &s in &p.sym_sizes {
-        sym_offsets.push(n);
-        n += svec_len(s);
-    }
-    let scalar_offset = n;
-    n += p.n_scalars;
+/// The uses of every unknown and the right-hand side, gathered row by row (the first pass).
+struct Uses {
+    sym: Vec<SymUses>,
+    scalar: Vec<ScalarUses>,
+    b: Vec<f64>,
+}
 
-    let mut sym_uses: Vec<SymUses> = p.sym_sizes.iter().map(|_| SymUses::default()).collect();
-    let mut sc_uses: Vec<ScalarUses> = (0..p.n_scalars).map(|_| ScalarUses::default()).collect();
-    let mut b = Vec::new();
-    let mut cones = Vec::new();
-
-    // Scalar rows: (row, expression); equalities then inequalities.
-    let scalar_row = |e: &crate::expr::ScalarExpr,
-                      row: usize,
-                      b: &mut Vec<f64>,
-                      sym_uses: &mut Vec<SymUses>,
-                      sc_uses: &mut Vec<ScalarUses>| {
-        b.push(e.constant);
+impl Uses {
+    /// One scalar row `e` (an equality or an inequality) at `row`.
+    fn scalar_row(&mut self, e: &crate::expr::ScalarExpr, row: usize) {
+        self.b.push(e.constant);
         for t in &e.terms {
             match t {
                 ScalarTerm::Trace { coef, weight, var } => {
-                    sym_uses[var.id].traces.push((row, *coef, weight.clone()))
+                    self.sym[var.id].traces.push((row, *coef, weight.clone()))
                 }
-                ScalarTerm::Scalar { coef, var } => sc_uses[var.id].rows.push((row, *coef)),
+                ScalarTerm::Scalar { coef, var } => self.scalar[var.id].rows.push((row, *coef)),
             }
         }
-    };
-    // Matrix rows (LMI or matrix equality).
-    let block_rows = |m: &crate::problem::BlockMatrix,
-                      sign: f64,
-                      row_off: usize,
-                      b: &mut Vec<f64>,
-                      sym_uses: &mut Vec<SymUses>,
-                      sc_uses: &mut Vec<ScalarUses>| {
-        let dim = m.dim();
-        b.resize(row_off + svec_len(dim), 0.0);
+    }
+
+    /// The rows of a matrix constraint `sign * m` (an LMI or a matrix equality) from `row_off`:
+    /// its constant upper triangle into `b`, each term's pattern into its unknown's uses.
+    fn block_rows(&mut self, m: &crate::problem::BlockMatrix, sign: f64, row_off: usize) {
+        self.b.resize(row_off + svec_len(m.dim()), 0.0);
         let offs: Vec<usize> = m
             .sizes
             .iter()
@@ -193,50 +177,71 @@ pub fn lower(p: &Problem) -> Lowered {
             for (j, e) in row.iter().enumerate().skip(i) {
                 let (r0, c0) = (offs[i], offs[j]);
                 if let Some(c) = &e.constant {
-                    for bb in 0..c.ncols() {
-                        for a in 0..c.nrows() {
-                            let (ga, gb) = (r0 + a, c0 + bb);
-                            if ga <= gb && c[(a, bb)] != 0.0 {
-                                b[row_off + svec_index(ga, gb)] +=
-                                    sign * c[(a, bb)] * svec_scale(ga, gb);
-                            }
-                        }
-                    }
+                    self.constant_block(c, sign, row_off, (r0, c0));
                 }
                 for t in &e.terms {
-                    match t {
-                        Term::Var {
-                            coef,
-                            left,
-                            var,
-                            right,
-                        } => sym_uses[var.id].blocks.push(BlockUse {
-                            row_off,
-                            r0,
-                            c0,
-                            coef: sign * coef,
-                            lcols: col_pattern(left.as_ref(), var.n),
-                            rrows: row_pattern(right.as_ref(), var.n),
-                        }),
-                        Term::Scalar { var, mat } => sc_uses[var.id].blocks.push(ScalarBlockUse {
-                            row_off,
-                            r0,
-                            c0,
-                            mat: mat * faer::Scale(sign),
-                        }),
-                    }
+                    self.term(t, sign, row_off, (r0, c0));
                 }
             }
         }
-    };
+    }
 
+    /// The upper-triangle entries of a constant block at `(r0, c0)` into `b`.
+    fn constant_block(
+        &mut self,
+        c: &Mat<f64>,
+        sign: f64,
+        row_off: usize,
+        (r0, c0): (usize, usize),
+    ) {
+        for bb in 0..c.ncols() {
+            for a in 0..c.nrows() {
+                let (ga, gb) = (r0 + a, c0 + bb);
+                if ga <= gb && c[(a, bb)] != 0.0 {
+                    self.b[row_off + svec_index(ga, gb)] += sign * c[(a, bb)] * svec_scale(ga, gb);
+                }
+            }
+        }
+    }
+
+    /// Where one term of a block at `(r0, c0)` lands, recorded on its unknown.
+    fn term(&mut self, t: &Term, sign: f64, row_off: usize, (r0, c0): (usize, usize)) {
+        match t {
+            Term::Var {
+                coef,
+                left,
+                var,
+                right,
+            } => self.sym[var.id].blocks.push(BlockUse {
+                row_off,
+                r0,
+                c0,
+                coef: sign * coef,
+                lcols: col_pattern(left.as_ref(), var.n),
+                rrows: row_pattern(right.as_ref(), var.n),
+            }),
+            Term::Scalar { var, mat } => self.scalar[var.id].blocks.push(ScalarBlockUse {
+                row_off,
+                r0,
+                c0,
+                mat: mat * faer::Scale(sign),
+            }),
+        }
+    }
+}
+
+/// The cones and rows of every constraint, in cone order: equalities (zero cone), scalar
+/// inequalities (nonnegative cone), one PSD cone per LMI. Returns the cones, each LMI's first
+/// row and side, and the number of rows.
+fn rows(p: &Problem, uses: &mut Uses) -> (Vec<SupportedConeT<f64>>, Vec<(usize, usize)>, usize) {
+    let mut cones = Vec::new();
     let mut row = 0;
     for e in &p.equalities {
-        scalar_row(e, row, &mut b, &mut sym_uses, &mut sc_uses);
+        uses.scalar_row(e, row);
         row += 1;
     }
     for m in &p.mat_equalities {
-        block_rows(m, 1.0, row, &mut b, &mut sym_uses, &mut sc_uses);
+        uses.block_rows(m, 1.0, row);
         row += svec_len(m.dim());
     }
     if row > 0 {
@@ -244,7 +249,7 @@ pub fn lower(p: &Problem) -> Lowered {
     }
     let nn0 = row;
     for e in &p.nonneg {
-        scalar_row(e, row, &mut b, &mut sym_uses, &mut sc_uses);
+        uses.scalar_row(e, row);
         row += 1;
     }
     if row > nn0 {
@@ -253,103 +258,110 @@ pub fn lower(p: &Problem) -> Lowered {
     let mut lmi_rows = Vec::new();
     for l in &p.lmis {
         let dim = l.matrix.dim();
-        block_rows(
-            &l.matrix,
-            l.sense.sign(),
-            row,
-            &mut b,
-            &mut sym_uses,
-            &mut sc_uses,
-        );
+        uses.block_rows(&l.matrix, l.sense.sign(), row);
         if let Some(t) = l.shift {
-            sc_uses[t.id].shifts.push((row, dim));
+            uses.scalar[t.id].shifts.push((row, dim));
         }
         lmi_rows.push((row, dim));
         cones.push(SupportedConeT::PSDTriangleConeT(dim));
         row += svec_len(dim);
     }
-    let m = row;
-    b.resize(m, 0.0);
-
+    uses.b.resize(row, 0.0);
     for t in &p.objective.terms {
         match t {
             ScalarTerm::Trace { coef, weight, var } => {
-                sym_uses[var.id].obj.push((*coef, weight.clone()))
+                uses.sym[var.id].obj.push((*coef, weight.clone()))
             }
-            ScalarTerm::Scalar { coef, var } => sc_uses[var.id].obj += coef,
+            ScalarTerm::Scalar { coef, var } => uses.scalar[var.id].obj += coef,
+        }
+    }
+    (cones, lmi_rows, row)
+}
+
+/// The coefficient of the unknown `X[k, l]` in a trace term `coef tr(W X)` (`tr X` when `w` is
+/// None).
+fn trace_coef(coef: f64, w: &Option<Mat<f64>>, (k, l): (usize, usize)) -> f64 {
+    match w {
+        None if k == l => coef,
+        None => 0.0,
+        Some(w) if k == l => coef * w[(k, k)],
+        Some(w) => coef * (w[(l, k)] + w[(k, l)]),
+    }
+}
+
+/// The matrix A and the cost q, built column by column (the second pass).
+struct Columns {
+    q: Vec<f64>,
+    colptr: Vec<usize>,
+    rowval: Vec<usize>,
+    nzval: Vec<f64>,
+    col: Column,
+}
+
+impl Columns {
+    fn new(n: usize, m: usize) -> Columns {
+        let mut colptr = Vec::with_capacity(n + 1);
+        colptr.push(0);
+        Columns {
+            q: vec![0.0; n],
+            colptr,
+            rowval: Vec::new(),
+            nzval: Vec::new(),
+            col: Column {
+                acc: vec![0.0; m],
+                mark: vec![false; m],
+                touched: Vec::new(),
+            },
         }
     }
 
-    // Column sweep.
-    let mut q = vec![0.0; n];
-    let mut colptr = Vec::with_capacity(n + 1);
-    let mut rowval = Vec::new();
-    let mut nzval = Vec::new();
-    let mut col = Column {
-        acc: vec![0.0; m],
-        mark: vec![false; m],
-        touched: Vec::new(),
-    };
-    colptr.push(0);
-    for (v, uses) in sym_uses.iter().enumerate() {
-        let nv = p.sym_sizes[v];
-        for l in 0..nv {
-            for k in 0..=l {
-                let pairs: &[(usize, usize)] = if k == l { &[(k, k)] } else { &[(k, l), (l, k)] };
-                for u in &uses.blocks {
-                    for &(kk, ll) in pairs {
-                        for &(a, la) in &u.lcols[kk] {
-                            let ga = u.r0 + a;
-                            for &(bb, rb) in &u.rrows[ll] {
-                                let gb = u.c0 + bb;
-                                if ga <= gb {
-                                    col.add(
-                                        u.row_off + svec_index(ga, gb),
-                                        -u.coef * la * rb * svec_scale(ga, gb),
-                                    );
-                                }
-                            }
+    fn close(&mut self) {
+        self.col.flush(&mut self.rowval, &mut self.nzval);
+        self.colptr.push(self.rowval.len());
+    }
+
+    /// The column of `X[k, l]` (`k <= l`) of a symmetric unknown with the uses `uses`, at
+    /// position `j`: each term `c L X R` contributes `c (L e_k e_l^T R + L e_l e_k^T R)`.
+    fn sym_column(&mut self, uses: &SymUses, (k, l): (usize, usize), j: usize) {
+        let pairs: &[(usize, usize)] = if k == l { &[(k, k)] } else { &[(k, l), (l, k)] };
+        for u in &uses.blocks {
+            for &(kk, ll) in pairs {
+                for &(a, la) in &u.lcols[kk] {
+                    let ga = u.r0 + a;
+                    for &(bb, rb) in &u.rrows[ll] {
+                        let gb = u.c0 + bb;
+                        if ga <= gb {
+                            self.col.add(
+                                u.row_off + svec_index(ga, gb),
+                                -u.coef * la * rb * svec_scale(ga, gb),
+                            );
                         }
                     }
                 }
-                let trace_coef = |coef: f64, w: &Option<Mat<f64>>| -> f64 {
-                    match w {
-                        None => {
-                            if k == l {
-                                coef
-                            } else {
-                                0.0
-                            }
-                        }
-                        Some(w) => {
-                            coef * if k == l {
-                                w[(k, k)]
-                            } else {
-                                w[(l, k)] + w[(k, l)]
-                            }
-                        }
-                    }
-                };
-                for (r, coef, w) in &uses.traces {
-                    let c = trace_coef(*coef, w);
-                    if c != 0.0 {
-                        col.add(*r, -c);
-                    }
-                }
-                let j = sym_offsets[v] + svec_index(k, l);
-                q[j] = uses.obj.iter().map(|(c, w)| trace_coef(*c, w)).sum();
-                col.flush(&mut rowval, &mut nzval);
-                colptr.push(rowval.len());
             }
         }
+        for (r, coef, w) in &uses.traces {
+            let c = trace_coef(*coef, w, (k, l));
+            if c != 0.0 {
+                self.col.add(*r, -c);
+            }
+        }
+        self.q[j] = uses
+            .obj
+            .iter()
+            .map(|(c, w)| trace_coef(*c, w, (k, l)))
+            .sum();
+        self.close();
     }
-    for (s, uses) in sc_uses.iter().enumerate() {
+
+    /// The column of a scalar unknown at position `j`.
+    fn scalar_column(&mut self, uses: &ScalarUses, j: usize) {
         for u in &uses.blocks {
             for bb in 0..u.mat.ncols() {
                 for a in 0..u.mat.nrows() {
                     let (ga, gb) = (u.r0 + a, u.c0 + bb);
                     if ga <= gb && u.mat[(a, bb)] != 0.0 {
-                        col.add(
+                        self.col.add(
                             u.row_off + svec_index(ga, gb),
                             -u.mat[(a, bb)] * svec_scale(ga, gb),
                         );
@@ -359,21 +371,49 @@ pub fn lower(p: &Problem) -> Lowered {
         }
         for &(row_off, dim) in &uses.shifts {
             for i in 0..dim {
-                col.add(row_off + svec_index(i, i), 1.0);
+                self.col.add(row_off + svec_index(i, i), 1.0);
             }
         }
         for &(r, c) in &uses.rows {
-            col.add(r, -c);
+            self.col.add(r, -c);
         }
-        q[scalar_offset + s] = uses.obj;
-        col.flush(&mut rowval, &mut nzval);
-        colptr.push(rowval.len());
+        self.q[j] = uses.obj;
+        self.close();
     }
-    let a = CscMatrix::new(m, n, colptr, rowval, nzval);
+}
+
+/// Lower `p` to Clarabel's form: the offsets of the unknowns, the rows of every constraint
+/// (first pass), then the columns of A (second pass).
+pub fn lower(p: &Problem) -> Lowered {
+    let mut sym_offsets = Vec::with_capacity(p.sym_sizes.len());
+    let mut n = 0;
+    for &s in &p.sym_sizes {
+        sym_offsets.push(n);
+        n += svec_len(s);
+    }
+    let scalar_offset = n;
+    n += p.n_scalars;
+    let mut uses = Uses {
+        sym: p.sym_sizes.iter().map(|_| SymUses::default()).collect(),
+        scalar: (0..p.n_scalars).map(|_| ScalarUses::default()).collect(),
+        b: Vec::new(),
+    };
+    let (cones, lmi_rows, m) = rows(p, &mut uses);
+    let mut columns = Columns::new(n, m);
+    for (v, su) in uses.sym.iter().enumerate() {
+        for l in 0..p.sym_sizes[v] {
+            for k in 0..=l {
+                columns.sym_column(su, (k, l), sym_offsets[v] + svec_index(k, l));
+            }
+        }
+    }
+    for (s, su) in uses.scalar.iter().enumerate() {
+        columns.scalar_column(su, scalar_offset + s);
+    }
     Lowered {
-        a,
-        b,
-        q,
+        a: CscMatrix::new(m, n, columns.colptr, columns.rowval, columns.nzval),
+        b: uses.b,
+        q: columns.q,
         q0: p.objective.constant,
         cones,
         sym_offsets,
