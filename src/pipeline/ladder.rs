@@ -282,6 +282,87 @@ enum Halt {
     Stopped,
 }
 
+/// The rungs climbed so far and the certificate kept.
+struct Climbed {
+    rungs: Vec<Rung>,
+    /// The best delay proven so far (the next rung starts above it).
+    floor: f64,
+    kept: Option<(usize, Box<dyn Criterion>, Certification)>,
+    /// The last rung that proved nothing above the floor (reported when none did).
+    last: Option<(Box<dyn Criterion>, Certification)>,
+    stopped: bool,
+}
+
+impl Climbed {
+    /// Records one rung's search; true when the climb ends there (the target reached, a rung
+    /// too large for the memory limit, `max_delay` proven without an exact margin, or nothing
+    /// certifiable at all).
+    fn record(
+        &mut self,
+        criterion: Box<dyn Criterion>,
+        (certification, end): (Certification, RungEnd),
+        settings: &ClimbSettings,
+        seconds: f64,
+    ) -> bool {
+        self.stopped |= end == RungEnd::Stopped;
+        let certified = certification.certified_delay();
+        // A rung refused for memory ends the climb: the rungs above it are larger still.
+        let too_large = !certification.refused.is_empty();
+        let end = if too_large { RungEnd::TooLarge } else { end };
+        self.rungs.push(Rung {
+            spec: criterion.spec(),
+            coverage: criterion.coverage(),
+            certified,
+            floor: self.floor,
+            solves: certification.search.probes,
+            seconds,
+            end,
+        });
+        let exact = exact_of(settings.bound);
+        let done = end == RungEnd::ReachedTarget
+            || too_large
+            || exact.is_some_and(|t| certified >= TARGET_RATIO * t)
+            || (exact.is_none() && certified >= settings.search.max_delay)
+            || settings.bound == KnownBound::DelayFreeUnstable;
+        if certified > self.floor {
+            self.floor = certified;
+            self.kept = Some((self.rungs.len() - 1, criterion, certification));
+        } else {
+            self.last = Some((criterion, certification));
+        }
+        done
+    }
+}
+
+fn exact_of(bound: KnownBound) -> Option<f64> {
+    match bound {
+        KnownBound::ExactMargin(t) => Some(t),
+        _ => None,
+    }
+}
+
+/// The report of a climb whose every rung was skipped (budget or stop): the first rung,
+/// unsearched.
+fn unsearched(
+    spec: &str,
+    context: &BuildContext,
+    settings: &ClimbSettings,
+    stopped: bool,
+) -> Result<(Box<dyn Criterion>, Certification), CriterionError> {
+    let c = settings.registry.build(spec, context)?;
+    let search = SearchOutcome {
+        lower: 0.0,
+        upper: exact_of(settings.bound).unwrap_or(settings.search.max_delay),
+        probes: 0,
+        trace: Vec::new(),
+        inconclusive: Vec::new(),
+        converged: false,
+        stopped,
+    };
+    let cert = Findings::default().into_certification(c.spec(), search);
+    Ok((c, cert))
+}
+
 /// [`climb`] with the probe supplied by the caller (the decomposition probes every block).
 pub fn climb_with(
     prober: Prober,
@@ -307,26 +388,24 @@ pub fn climb_with(
             Halt::No
         }
     };
-    let exact = match settings.bound {
-        KnownBound::ExactMargin(t) => Some(t),
-        _ => None,
-    };
-    let goal = exact.map(|t| GOAL_RATIO * t);
-    let target = exact.map(|t| TARGET_RATIO * t);
+    let exact = exact_of(settings.bound);
     let count = AtomicUsize::new(0);
     let specs = self::rungs(context.delay_class);
-    let mut rungs = Vec::new();
-    let mut floor = 0.0_f64;
-    let mut kept: Option<(usize, Box<dyn Criterion>, Certification)> = None;
-    let mut last: Option<(Box<dyn Criterion>, Certification)> = None;
-    let mut stopped = false;
+    let mut climbed = Climbed {
+        rungs: Vec::new(),
+        floor: 0.0,
+        kept: None,
+        last: None,
+        stopped: false,
+    };
     for spec in &specs {
         let criterion = settings.registry.build(spec, &context)?;
         let rung_start = Instant::now();
         let why = halt();
         if why != Halt::No {
-            stopped |= why == Halt::Stopped;
-            rungs.push(Rung::not_started(criterion.as_ref(), floor, why));
+            climbed.stopped |= why == Halt::Stopped;
+            let rung = Rung::not_started(criterion.as_ref(), climbed.floor, why);
+            climbed.rungs.push(rung);
             continue;
         }
         progress(&ProgressEvent::Stage(format!(
@@ -338,58 +417,23 @@ pub fn climb_with(
             criterion: criterion.as_ref(),
             bound: settings.bound,
             settings: settings.search,
-            floor,
-            goal,
+            floor: climbed.floor,
+            goal: exact.map(|t| GOAL_RATIO * t),
             halt: &halt,
             count: &count,
         };
-        let (certification, end) = run_rung(&rung, progress);
-        stopped |= end == RungEnd::Stopped;
-        let certified = certification.certified_delay();
-        // A rung refused for memory ends the climb: the rungs above it are larger still.
-        let too_large = !certification.refused.is_empty();
-        let end = if too_large { RungEnd::TooLarge } else { end };
-        rungs.push(Rung {
-            spec: criterion.spec(),
-            coverage: criterion.coverage(),
-            certified,
-            floor,
-            solves: certification.search.probes,
-            seconds: rung_start.elapsed().as_secs_f64(),
-            end,
-        });
-        let index = rungs.len() - 1;
-        let done = end == RungEnd::ReachedTarget
-            || too_large
-            || target.is_some_and(|t| certified >= t)
-            || (exact.is_none() && certified >= settings.search.max_delay)
-            || settings.bound == KnownBound::DelayFreeUnstable;
-        if certified > floor {
-            floor = certified;
-            kept = Some((index, criterion, certification));
-        } else {
-            last = Some((criterion, certification));
-        }
-        if done {
+        let searched = run_rung(&rung, progress);
+        let seconds = rung_start.elapsed().as_secs_f64();
+        if climbed.record(criterion, searched, settings, seconds) {
             break;
         }
     }
-    let (best, criterion, mut certification) = match (kept, last) {
+    let stopped = climbed.stopped;
+    let (best, criterion, mut certification) = match (climbed.kept, climbed.last) {
         (Some((i, c, cert)), _) => (Some(i), c, cert),
         (None, Some((c, cert))) => (None, c, cert),
         (None, None) => {
-            // Every rung was skipped (budget or stop): report the first, unsearched.
-            let c = settings.registry.build(&specs[0], &context)?;
-            let search = SearchOutcome {
-                lower: 0.0,
-                upper: exact.unwrap_or(settings.search.max_delay),
-                probes: 0,
-                trace: Vec::new(),
-                inconclusive: Vec::new(),
-                converged: false,
-                stopped,
-            };
-            let cert = Findings::default().into_certification(c.spec(), search);
+            let (c, cert) = unsearched(&specs[0], &context, settings, stopped)?;
             (None, c, cert)
         }
     };
@@ -405,7 +449,7 @@ pub fn climb_with(
             exact,
             target_ratio: TARGET_RATIO,
             budget: settings.budget,
-            rungs,
+            rungs: climbed.rungs,
             best,
             others: None,
             seconds: start.elapsed().as_secs_f64(),
@@ -431,6 +475,50 @@ struct RungSearch<'a> {
     count: &'a AtomicUsize,
 }
 
+impl RungSearch<'_> {
+    /// One probe of the rung at `tau`: proven by a lower rung at or below the floor, stopped
+    /// (and `halted` set) when the climb must end before or during the solve, else solved and
+    /// proven, its findings kept in `found`.
+    fn probe(
+        &self,
+        tau: f64,
+        found: &Mutex<Findings>,
+        halted: &Mutex<Halt>,
+        progress: Progress,
+    ) -> ProbeResult {
+        if tau <= self.floor {
+            return ProbeResult::Proven { margin: 0.0 };
+        }
+        let halt = |why: Halt| {
+            *halted.lock().unwrap_or_else(|e| e.into_inner()) = why;
+            ProbeResult::Stopped
+        };
+        let why = (self.halt)();
+        if why != Halt::No {
+            return halt(why);
+        }
+        let p = (self.prober)(self.criterion, tau);
+        let why = (self.halt)();
+        if why != Halt::No && p.certificate.is_none() {
+            // The solve was cut by the budget or the stop: it decided nothing.
+            return halt(why);
+        }
+        let result = p.result.clone();
+        found
+            .lock()
+            .unwrap_or_else(|e| e.into_inner())
+            .record(tau, p);
+        let n = self.count.fetch_add(1, Ordering::Relaxed) + 1;
+        progress(&ProgressEvent::Solve {
+            count: n,
+            block: 0,
+            delay: tau,
+            outcome: format!("{}: {}", self.criterion.spec(), result.describe()),
+        });
+        result
+    }
+}
+
 /// One rung: the goal first, then the bracket between the floor and the goal. Probes at or
 /// below the floor are not solved (the floor is proven by a lower rung, and this rung proves at
 /// least as much); they, and probes the budget or a stop cut, are left out of the returned
@@ -444,36 +532,7 @@ fn run_rung(r: &RungSearch, progress: Progress) -> (Certification, RungEnd) {
     }
     let found = Mutex::new(Findings::default());
     let halted = Mutex::new(Halt::No);
-    let run = |tau: f64| -> ProbeResult {
-        if tau <= r.floor {
-            return ProbeResult::Proven { margin: 0.0 };
-        }
-        let why = (r.halt)();
-        if why != Halt::No {
-            *halted.lock().unwrap_or_else(|e| e.into_inner()) = why;
-            return ProbeResult::Stopped;
-        }
-        let p = (r.prober)(r.criterion, tau);
-        let why = (r.halt)();
-        if why != Halt::No && p.certificate.is_none() {
-            // The solve was cut by the budget or the stop: it decided nothing.
-            *halted.lock().unwrap_or_else(|e| e.into_inner()) = why;
-            return ProbeResult::Stopped;
-        }
-        let result = p.result.clone();
-        found
-            .lock()
-            .unwrap_or_else(|e| e.into_inner())
-            .record(tau, p);
-        let n = r.count.fetch_add(1, Ordering::Relaxed) + 1;
-        progress(&ProgressEvent::Solve {
-            count: n,
-            block: 0,
-            delay: tau,
-            outcome: format!("{}: {}", r.criterion.spec(), result.describe()),
-        });
-        result
-    };
+    let run = |tau: f64| r.probe(tau, &found, &halted, progress);
     let mut trace = Vec::new();
     let mut reached = None;
     let mut goal_undecided = None;
