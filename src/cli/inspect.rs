@@ -278,9 +278,14 @@ fn structure_text(o: &mut String, st: &Structure, fleet: &Fleet) {
             (false, true) => "sink",
             (false, false) => "",
         };
-        let pin = match c.pinned_alike {
-            Some(b) => format!("pinned alike (b = {})", format_number(b)),
-            None => "unequal pinning: one full block".to_string(),
+        let pin = match (c.pinned_alike, &c.spectrum.unproven) {
+            (Some(b), None) => format!("pinned alike (b = {})", format_number(b)),
+            // No proven enclosure: no eigenvalue is listed for it, and it is one whole block.
+            (Some(b), Some(why)) => format!(
+                "pinned alike (b = {}), eigenvalues not enclosed ({why}): one full block",
+                format_number(b)
+            ),
+            (None, _) => "unequal pinning: one full block".to_string(),
         };
         let _ = writeln!(
             o,
@@ -566,6 +571,7 @@ fn structure_json(st: &Structure, names: &[String]) -> Value {
                 "symmetric": c.is_symmetric(),
                 "upstream": c.upstream.iter().map(|u| u + 1).collect::<Vec<_>>(),
                 "eigenvalue_method": c.spectrum.method.as_str(),
+                "eigenvalues_not_enclosed": c.spectrum.unproven,
             })
         })
         .collect();

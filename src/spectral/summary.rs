@@ -163,7 +163,16 @@ pub fn analyse_split(
                 eigs = None;
                 break;
             }
-            _ => eig_real(&(&b.system.e + &b.system.f), "E + F of a block")?,
+            _ => match eig_real(&(&b.system.e + &b.system.f), "E + F of a block") {
+                Ok(r) => r,
+                // The listing only: an eigensolver abandoned at its time bound leaves the
+                // eigenvalues unlisted (the decision above does not use them).
+                Err(crate::structure::EigenError::Stopped { .. }) => {
+                    eigs = None;
+                    break;
+                }
+                Err(e) => return Err(e.into()),
+            },
         };
         if let Some(e) = eigs.as_mut() {
             for _ in 0..b.multiplicity {

@@ -16,10 +16,12 @@
 
 use faer::Mat;
 
-use super::modes::Spectrum;
+use super::enclosure::Proven;
+use super::modes::{from_proven, proven_or_reason, Spectrum};
 use super::StructureError;
 use crate::model::graph;
 use crate::model::{DelaySystem, Fleet};
+use crate::resources::halt::Halt;
 
 /// One strongly connected component of the communication graph.
 #[derive(Clone, Debug)]
@@ -40,7 +42,12 @@ pub struct Component {
     pub pinned_alike: Option<f64>,
     /// The components it receives from directly, ascending.
     pub upstream: Vec<usize>,
-    /// The eigenvalues of `L_CC` (for the root: the exact 0 of the translation and the others).
+    /// The proven enclosure of the eigenvalues of `L_CC`, computed once and shared by the
+    /// modes, the certificate's disks and `verify`'s coverage check; `Err`: why there is none
+    /// (the component is then one whole block everywhere).
+    pub proven: Result<Proven, String>,
+    /// The eigenvalues of `L_CC` (for the root: the exact 0 of the translation and the others),
+    /// the groups of `proven`.
     pub spectrum: Spectrum,
 }
 
@@ -63,8 +70,15 @@ impl Component {
 
 /// The components of `fleet` in topological order (upstream first), each with the eigenvalues
 /// of its `L_CC`. Errors when the graph has not exactly one source component (a validated
-/// fleet always has one: its spanning-tree roots) or an eigenvalue iteration fails.
+/// fleet always has one: its spanning-tree roots).
 pub fn components(fleet: &Fleet) -> Result<Vec<Component>, StructureError> {
+    components_until(fleet, &Halt::never())
+}
+
+/// [`components`], stopped when `halt` fires ([`StructureError::Stopped`]). An eigensolver that
+/// fails otherwise leaves its component without proven eigenvalues (certified whole), not the
+/// fleet without a structure.
+pub fn components_until(fleet: &Fleet, halt: &Halt) -> Result<Vec<Component>, StructureError> {
     let n = fleet.len();
     let out = graph::listeners(&fleet.adjacency);
     let (comp, count) = canonical_order(&out, graph::components(&out));
@@ -95,6 +109,13 @@ pub fn components(fleet: &Fleet) -> Result<Vec<Component>, StructureError> {
     }
     let mut out_components = Vec::with_capacity(count);
     for c in 0..count {
+        if let Err(why) = halt.check() {
+            return Err(StructureError::Stopped(super::eigen::EigenError::Stopped {
+                matrix: "the components of the graph".into(),
+                size: n,
+                why,
+            }));
+        }
         let s = &ships[c];
         let laplacian = Mat::from_fn(s.len(), s.len(), |a, b| fleet.laplacian[(s[a], s[b])]);
         let pinning: Vec<f64> = s.iter().map(|&i| fleet.pinning[i]).collect();
@@ -103,7 +124,8 @@ pub fn components(fleet: &Fleet) -> Result<Vec<Component>, StructureError> {
             .all(|&b| b == pinning[0])
             .then_some(pinning[0]);
         debug_assert!(s.iter().all(|&i| i < n));
-        let spectrum = super::modes::spectrum(&laplacian, c == 0)?;
+        let proven = proven_or_reason(&laplacian, c == 0, halt)?;
+        let spectrum = from_proven(&proven, c == 0);
         out_components.push(Component {
             index: c,
             ships: s.clone(),
@@ -113,6 +135,7 @@ pub fn components(fleet: &Fleet) -> Result<Vec<Component>, StructureError> {
             sink: sink[c],
             pinned_alike,
             upstream: std::mem::take(&mut upstream[c]),
+            proven,
             spectrum,
         });
     }

@@ -3,6 +3,16 @@
 //! [`super::modes`] and every spectral method of `crate::spectral` use it, and it depends on
 //! nothing of theirs.
 //!
+//! **Every routine is bounded.** faer 0.21's real Schur form reorders blocks in its aggressive
+//! early deflation with a loop (`schur_move`) that steps by 2 past its target and never ends on
+//! some matrices (the 399-state block of a 200-ship ring pinned alternately,
+//! `tests/repro/inspect-ring200-alternating-pinning-schur-hang.json`); its symmetric QR
+//! iteration is capped only at `30 n^2` sweeps. Below [`INLINE_MAX`] rows faer uses the plain
+//! double-shift QR (`lahqr`, capped at `30 max(10, n)` iterations) and the call runs inline;
+//! from that size on it runs on a worker thread ([`crate::resources::halt::run_bounded`]) that is
+//! abandoned when the caller's [`Halt`] fires or after [`time_bound`], far beyond what the size
+//! needs: the caller gets [`EigenError::Stopped`] and takes its safe path.
+//!
 //! Clustering matters because a multiple eigenvalue with a Jordan block of size `m` is computed
 //! only to about `eps^(1/m)`, while the *mean* of the computed cluster is accurate to about
 //! `eps` (the trace of the invariant subspace is well conditioned; Wilkinson, *The Algebraic
@@ -10,12 +20,28 @@
 //! working with cluster means and cluster sizes rather than individual computed eigenvalues.
 
 use std::fmt;
+use std::time::Duration;
 
 use faer::Mat;
 use num_complex::Complex64 as C64;
 
+use crate::resources::halt::{run_bounded, Halt, Halted};
+
 /// Unit roundoff of binary64.
 pub const EPS: f64 = f64::EPSILON;
+
+/// Below this many rows a dense eigen-routine runs inline: faer's `blocking_threshold` (75),
+/// under which its Schur form is the iteration-capped `lahqr` and its symmetric solver the
+/// capped tridiagonal QR.
+pub const INLINE_MAX: usize = 75;
+
+/// The CPU time an `n x n` eigen-routine may use before it is taken as not converging:
+/// `2 s + 5e-8 n^3 s` (5.2 s at n = 399, where faer 0.24 needs 0.12 s for the nonsymmetric
+/// eigenvalues: measured), far beyond what any size needs and short enough that a hang ends.
+pub fn time_bound(n: usize) -> Duration {
+    let n = n as f64;
+    Duration::from_secs_f64(2.0 + 5e-8 * n * n * n)
+}
 
 /// Why eigenvalues could not be computed.
 #[derive(Clone, Debug, PartialEq)]
@@ -36,6 +62,39 @@ pub enum EigenError {
         /// Its size.
         size: usize,
     },
+    /// No proven enclosure separates the eigenvalues (a defective or badly conditioned matrix).
+    NotEnclosed {
+        /// What the matrix is, for the message.
+        matrix: String,
+        /// Its size.
+        size: usize,
+        /// Why, in words.
+        reason: String,
+    },
+    /// The computation was abandoned: interrupted, past the deadline, or past its own
+    /// [`time_bound`].
+    Stopped {
+        /// What the matrix is, for the message.
+        matrix: String,
+        /// Its size.
+        size: usize,
+        /// Why.
+        why: Halted,
+    },
+}
+
+impl EigenError {
+    /// True when the run was interrupted or reached its deadline (not a numerical failure):
+    /// the caller must stop too, not take another path.
+    pub fn is_halt(&self) -> bool {
+        matches!(
+            self,
+            EigenError::Stopped {
+                why: Halted::Interrupted | Halted::Deadline,
+                ..
+            }
+        )
+    }
 }
 
 impl fmt::Display for EigenError {
@@ -51,6 +110,28 @@ impl fmt::Display for EigenError {
                 f,
                 "the eigenvalue iteration did not converge for {matrix} ({size} x {size})"
             ),
+            EigenError::NotEnclosed {
+                matrix,
+                size,
+                reason,
+            } => write!(
+                f,
+                "the eigenvalues of {matrix} ({size} x {size}) cannot be enclosed separately: {reason}"
+            ),
+            EigenError::Stopped { matrix, size, why } => match why {
+                Halted::Interrupted => write!(
+                    f,
+                    "the eigenvalue computation for {matrix} ({size} x {size}) was interrupted"
+                ),
+                Halted::Deadline => write!(
+                    f,
+                    "the eigenvalue computation for {matrix} ({size} x {size}) reached the time limit; raise --time-limit"
+                ),
+                Halted::TimeBound { seconds } => write!(
+                    f,
+                    "the eigenvalue iteration for {matrix} ({size} x {size}) did not finish within {seconds:.0} s and was abandoned (taken as not converging)"
+                ),
+            },
         }
     }
 }
@@ -72,22 +153,55 @@ fn check_finite_real(a: &Mat<f64>, what: &str) -> Result<(), EigenError> {
     Ok(())
 }
 
+/// Runs `work` (an eigen-routine on an `n x n` matrix; `None`: it did not converge) inline
+/// below [`INLINE_MAX`] rows, else bounded by `halt` and [`time_bound`].
+pub fn bounded<T: Send + 'static>(
+    n: usize,
+    what: &str,
+    halt: &Halt,
+    work: impl FnOnce() -> Option<T> + Send + 'static,
+) -> Result<T, EigenError> {
+    let stopped = |why| EigenError::Stopped {
+        matrix: what.to_string(),
+        size: n,
+        why,
+    };
+    let out = if n < INLINE_MAX {
+        halt.check().map_err(stopped)?;
+        work()
+    } else {
+        run_bounded(work, time_bound(n), halt).map_err(stopped)?
+    };
+    out.ok_or_else(|| EigenError::NoConvergence {
+        matrix: what.to_string(),
+        size: n,
+    })
+}
+
 /// Eigenvalues of a real square matrix.
 pub fn eig_real(a: &Mat<f64>, what: &str) -> Result<Vec<C64>, EigenError> {
+    eig_real_until(a, what, &Halt::never())
+}
+
+/// [`eig_real`], abandoned when `halt` fires.
+pub fn eig_real_until(a: &Mat<f64>, what: &str, halt: &Halt) -> Result<Vec<C64>, EigenError> {
     if a.nrows() == 0 {
         return Ok(Vec::new());
     }
     check_finite_real(a, what)?;
-    a.as_ref()
-        .eigenvalues_from_real()
-        .map_err(|_| EigenError::NoConvergence {
-            matrix: what.to_string(),
-            size: a.nrows(),
-        })
+    let a = a.clone();
+    bounded(a.nrows(), what, halt, move || {
+        a.as_ref().eigenvalues_from_real().ok()
+    })
 }
 
 /// Eigenvalues of a complex square matrix.
 pub fn eig_complex(a: &Mat<C64>, what: &str) -> Result<Vec<C64>, EigenError> {
+    eig_complex_until(a, what, &Halt::never())
+}
+
+/// [`eig_complex`], abandoned when `halt` fires.
+pub fn eig_complex_until(a: &Mat<C64>, what: &str, halt: &Halt) -> Result<Vec<C64>, EigenError> {
     if a.nrows() == 0 {
         return Ok(Vec::new());
     }
@@ -103,26 +217,25 @@ pub fn eig_complex(a: &Mat<C64>, what: &str) -> Result<Vec<C64>, EigenError> {
             }
         }
     }
-    a.as_ref()
-        .eigenvalues()
-        .map_err(|_| EigenError::NoConvergence {
-            matrix: what.to_string(),
-            size: a.nrows(),
-        })
+    let a = a.clone();
+    bounded(a.nrows(), what, halt, move || a.as_ref().eigenvalues().ok())
 }
 
 /// Eigenvalues of a real symmetric matrix (only its lower triangle is read), ascending.
 pub fn eig_symmetric(a: &Mat<f64>, what: &str) -> Result<Vec<f64>, EigenError> {
+    eig_symmetric_until(a, what, &Halt::never())
+}
+
+/// [`eig_symmetric`], abandoned when `halt` fires.
+pub fn eig_symmetric_until(a: &Mat<f64>, what: &str, halt: &Halt) -> Result<Vec<f64>, EigenError> {
     if a.nrows() == 0 {
         return Ok(Vec::new());
     }
     check_finite_real(a, what)?;
-    a.as_ref()
-        .self_adjoint_eigenvalues(faer::Side::Lower)
-        .map_err(|_| EigenError::NoConvergence {
-            matrix: what.to_string(),
-            size: a.nrows(),
-        })
+    let a = a.clone();
+    bounded(a.nrows(), what, halt, move || {
+        a.as_ref().self_adjoint_eigenvalues(faer::Side::Lower).ok()
+    })
 }
 
 /// Frobenius norm of a real matrix.

@@ -3,37 +3,28 @@
 //! its disk ([`crate::proof::mode_disk`]) certifies the component without trusting a floating-point
 //! eigenvalue or eigenvector (docs/math.md section 4a, "Verifying a decomposed certificate").
 //!
-//! A floating-point eigendecomposition `A V ~ V D` only *proposes* centres; the radii are
-//! proven from the residual `R = A V - V D`, bounded above with the standard a-priori rounding
-//! bounds of floating-point dot products (`|fl(x.y) - x.y| <= gamma_k |x|.|y|`,
-//! `gamma_k = k u / (1 - k u)`, u = 2^-53; Higham, *Accuracy and Stability of Numerical
-//! Algorithms*, 2nd ed., section 3.1), every bound rounded up:
-//!
-//! - **single ship**: `L_CC` is the in-degree, exactly; radius 0.
-//! - **symmetric `L_CC`** (undirected links): with `delta >= |V^T V - I|_2` (< 1) and the polar
-//!   factor `Q` of `V = Q H`, `Q^T A Q = D + X` with `X` symmetric and
-//!   `|X|_2 <= eps = (2 |D|_2 delta + |R|_2) / (1 - delta)`; Weyl's theorem then puts the i-th
-//!   smallest eigenvalue of `A` within `eps` of the i-th smallest `d` (so every eigenvalue has
-//!   its own interval, multiplicities included).
-//! - **any other `L_CC`**: with `W ~ V^-1` and `eta >= |I - W V|_2 < 1`,
-//!   `|V^-1|_2 <= |W|_2 / (1 - eta)`, and `V^-1 A V = D + V^-1 R`: by the Bauer-Fike theorem
-//!   every eigenvalue lies within `rho = |V^-1|_2 |R|_2` of some `d_i`; by continuity (the
-//!   eigenvalues of `D + t V^-1 R`, t in [0, 1]) a connected component of the union of disks that
-//!   holds k disks holds exactly k eigenvalues, so an isolated disk with a real centre holds one
-//!   real eigenvalue (the spectrum of a real matrix is symmetric about the real axis).
-//! - A defective or badly conditioned `L_CC` fails the test `eta < 1` (or gives huge disks):
-//!   [`Enclosure::Whole`], and the component is certified as one block of its own size.
+//! The per-eigenvalue disks are proven once per component ([`super::proven`]: exact for one
+//! ship, the Fourier formula for a circulant, Weyl for a symmetric `L_CC`, Bauer-Fike
+//! otherwise). [`prove`] groups them: overlapping disks merge (a connected group of k disks
+//! holds exactly k eigenvalues), the root's translation zero is found and left out, and complex
+//! pairs are kept once (upper half plane). The groups are what every consumer uses: the modes of
+//! the exact split ([`super::modes`]: the delay-free decision and the exact margin), the disks of
+//! a certificate ([`enclose`]), and `verify`'s coverage check ([`cover_usage`]). Where the disks
+//! do not separate the eigenvalues usefully (a defective or badly conditioned `L_CC`, disks wider
+//! than 1e-3 of the spectrum, the translation zero not isolated), there is no group at all: the
+//! component is one whole block everywhere ([`Enclosure::Whole`]), never a guessed eigenvalue.
 //!
 //! The root component's eigenvalue 0 (the translation of the whole formation, `L_RR 1 = 0`
-//! checked exactly) is not a mode: its disk must be isolated and hold exactly that eigenvalue,
-//! and is then left out.
+//! checked exactly) is not a mode: exactly one disk may contain 0, alone in its group, and is
+//! then left out.
 
-use faer::linalg::solvers::Solve;
-use faer::{Mat, Side};
+use faer::Mat;
 use num_complex::Complex64 as C64;
 
 use super::components::Component;
+use super::proven::{add_up, eigen_disks, mul_up, DiskMethod, EigenDisks, Unproven};
 use crate::exact::dyadic::Dyadic;
+use crate::resources::halt::Halt;
 
 /// A disk `|mu - center| <= radius` holding `count` eigenvalues of `L_CC` (for a complex pair:
 /// the upper member; the block of a pair covers its conjugate too).
@@ -50,7 +41,7 @@ pub struct Disk {
     pub real: bool,
 }
 
-/// How a component's spectrum is enclosed.
+/// How a component's spectrum is enclosed for a certificate.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Enclosure {
     /// Disks covering every eigenvalue (the root's translation zero excluded).
@@ -62,209 +53,22 @@ pub enum Enclosure {
     },
 }
 
-/// The proven per-eigenvalue disks of a matrix (before clustering): every eigenvalue lies in
-/// the union; for a symmetric matrix the i-th smallest eigenvalue lies in the i-th disk.
+/// A component's proven spectrum: its per-eigenvalue disks and their groups.
 #[derive(Clone, Debug, PartialEq)]
-pub struct EigenDisks {
-    /// One centre per computed eigenvalue.
-    pub centers: Vec<C64>,
-    /// One radius for all (proven).
-    pub radius: f64,
-    /// The matrix is symmetric (every eigenvalue real; sorted pairing holds).
-    pub symmetric: bool,
+pub struct Proven {
+    /// The per-eigenvalue disks (the translation zero included).
+    pub disks: EigenDisks,
+    /// One disk per group of overlapping disks, the translation zero left out, complex pairs
+    /// once (centre in the closed upper half plane): proven radii, not widened.
+    pub groups: Vec<Disk>,
+    /// The component has the translation zero (the root), found and left out.
+    pub translation_zero: bool,
 }
 
-/// Unit roundoff of binary64.
-const U: f64 = f64::EPSILON / 2.0;
-
-/// `gamma_k = k u / (1 - k u)`, rounded up.
-fn gamma(k: usize) -> f64 {
-    let ku = (k as f64 * U).next_up();
-    (ku / (1.0 - ku)).next_up().next_up()
-}
-
-/// An upper bound of `sqrt(sum x_i^2)` computed in floating point.
-fn fro_up(values: impl Iterator<Item = f64>) -> f64 {
-    let mut s = 0.0f64;
-    let mut m = 0usize;
-    for x in values {
-        s += x * x;
-        m += 1;
-    }
-    if !s.is_finite() {
-        return f64::INFINITY;
-    }
-    let g = gamma(m + 1);
-    (s / (1.0 - g)).next_up().sqrt().next_up()
-}
-
-fn add_up(a: f64, b: f64) -> f64 {
-    (a + b).next_up()
-}
-
-fn mul_up(a: f64, b: f64) -> f64 {
-    (a * b).next_up()
-}
-
-/// The rows of `a` as (column, value) lists of its nonzeros.
-fn sparse_rows(a: &Mat<f64>) -> Vec<Vec<(usize, f64)>> {
-    (0..a.nrows())
-        .map(|i| {
-            (0..a.ncols())
-                .filter(|&j| a[(i, j)] != 0.0)
-                .map(|j| (j, a[(i, j)]))
-                .collect()
-        })
-        .collect()
-}
-
-/// Proven disks of a symmetric matrix (Weyl's theorem with a non-orthonormal basis).
-fn symmetric_disks(a: &Mat<f64>) -> Result<EigenDisks, String> {
-    let n = a.nrows();
-    let eig = a
-        .as_ref()
-        .self_adjoint_eigen(Side::Lower)
-        .map_err(|_| "the symmetric eigensolver did not converge".to_string())?;
-    let v = eig.U().to_owned();
-    let d: Vec<f64> = (0..n).map(|i| eig.S()[i]).collect();
-    let rows = sparse_rows(a);
-    let kmax = rows.iter().map(Vec::len).max().unwrap_or(0);
-    // R = A V - V D and T = |A| |V| + |V| |D| (for the rounding error of R).
-    let mut r = Vec::with_capacity(n * n);
-    let mut t = Vec::with_capacity(n * n);
-    for (i, row) in rows.iter().enumerate() {
-        for j in 0..n {
-            let mut s = 0.0;
-            let mut abs = 0.0;
-            for &(l, x) in row {
-                s += x * v[(l, j)];
-                abs += (x * v[(l, j)]).abs();
-            }
-            r.push(s - v[(i, j)] * d[j]);
-            t.push(abs + (v[(i, j)] * d[j]).abs());
-        }
-    }
-    let g = gamma(kmax + 2);
-    let r_norm = add_up(
-        fro_up(r.into_iter()),
-        mul_up(mul_up(g, 1.0 + g), fro_up(t.into_iter())),
-    );
-    // delta >= |V^T V - I|_2.
-    let gram = v.transpose() * &v;
-    let off = fro_up((0..n).flat_map(|i| {
-        let gram = &gram;
-        (0..n).map(move |j| gram[(i, j)] - f64::from(i == j))
-    }));
-    let v_fro = fro_up((0..n).flat_map(|i| {
-        let v = &v;
-        (0..n).map(move |j| v[(i, j)])
-    }));
-    let delta = add_up(off, mul_up(gamma(n + 1), mul_up(v_fro, v_fro)));
-    if delta.is_nan() || delta >= 0.5 {
-        return Err(format!(
-            "the computed eigenvectors are not orthonormal enough (|V^T V - I| <= {delta:.1e})"
-        ));
-    }
-    let dmax = d.iter().fold(0.0f64, |m, x| m.max(x.abs()));
-    let eps =
-        (add_up(mul_up(mul_up(2.0, dmax), delta), r_norm) / (1.0 - delta).next_down()).next_up();
-    Ok(EigenDisks {
-        centers: d.into_iter().map(|x| C64::new(x, 0.0)).collect(),
-        radius: eps,
-        symmetric: true,
-    })
-}
-
-/// Proven disks of any real matrix (Bauer-Fike with an approximate inverse of the eigenvectors).
-fn general_disks(a: &Mat<f64>) -> Result<EigenDisks, String> {
-    let n = a.nrows();
-    let eig = a
-        .as_ref()
-        .eigen_from_real()
-        .map_err(|_| "the eigensolver did not converge".to_string())?;
-    let v = eig.U().to_owned();
-    let d: Vec<C64> = (0..n).map(|i| eig.S()[i]).collect();
-    let rows = sparse_rows(a);
-    let kmax = rows.iter().map(Vec::len).max().unwrap_or(0);
-    let l1 = |z: C64| z.re.abs() + z.im.abs();
-    let mut r = Vec::with_capacity(2 * n * n);
-    let mut t = Vec::with_capacity(n * n);
-    for (i, row) in rows.iter().enumerate() {
-        for j in 0..n {
-            let mut s = C64::new(0.0, 0.0);
-            let mut abs = 0.0;
-            for &(l, x) in row {
-                s += v[(l, j)] * x;
-                abs += x.abs() * l1(v[(l, j)]);
-            }
-            let e = s - v[(i, j)] * d[j];
-            r.push(e.re);
-            r.push(e.im);
-            t.push(abs + l1(v[(i, j)]) * l1(d[j]));
-        }
-    }
-    // Each real and imaginary part is a sum of at most k + 3 rounded terms.
-    let g = gamma(kmax + 4);
-    let r_norm = add_up(
-        fro_up(r.into_iter()),
-        mul_up(mul_up(mul_up(2.0, g), 1.0 + g), fro_up(t.into_iter())),
-    );
-    let w = v
-        .as_ref()
-        .partial_piv_lu()
-        .solve(Mat::<C64>::identity(n, n));
-    let p = &w * &v;
-    let l1_fro =
-        |m: &Mat<C64>| fro_up((0..n).flat_map(move |i| (0..n).map(move |j| l1(m[(i, j)]))));
-    let off = fro_up((0..n).flat_map(|i| {
-        let p = &p;
-        (0..n).flat_map(move |j| {
-            let e = p[(i, j)] - C64::new(f64::from(i == j), 0.0);
-            [e.re, e.im]
-        })
-    }));
-    // |fl(W V) - W V| <= gamma_{2n+2} |W|_1 |V|_1 entrywise, in each part.
-    let eta = add_up(
-        off,
-        mul_up(
-            mul_up(2.0, gamma(2 * n + 2)),
-            mul_up(l1_fro(&w), l1_fro(&v)),
-        ),
-    );
-    if eta.is_nan() || eta >= 0.5 {
-        return Err(format!(
-            "the eigenvectors are too ill-conditioned to enclose the eigenvalues separately \
-             (|I - V^-1 V| <= {eta:.1e}; a defective or nearly defective L_CC)"
-        ));
-    }
-    let w_norm = l1_fro(&w);
-    let inv = (w_norm / (1.0 - eta).next_down()).next_up();
-    let rho = mul_up(inv, r_norm);
-    Ok(EigenDisks {
-        centers: d,
-        radius: rho,
-        symmetric: false,
-    })
-}
-
-/// The proven disks of `a`'s eigenvalues (symmetric matrices by Weyl, others by Bauer-Fike).
-pub fn eigen_disks(a: &Mat<f64>) -> Result<EigenDisks, String> {
-    let n = a.nrows();
-    if n == 0 {
-        return Ok(EigenDisks {
-            centers: Vec::new(),
-            radius: 0.0,
-            symmetric: true,
-        });
-    }
-    if (0..n).any(|i| (0..n).any(|j| !a[(i, j)].is_finite())) {
-        return Err("L_CC has a non-finite entry".into());
-    }
-    let symmetric = (0..n).all(|i| (0..i).all(|j| a[(i, j)] == a[(j, i)]));
-    if symmetric {
-        symmetric_disks(a)
-    } else {
-        general_disks(a)
+impl Proven {
+    /// How the disks were proven.
+    pub fn method(&self) -> DiskMethod {
+        self.disks.method
     }
 }
 
@@ -277,11 +81,12 @@ fn rows_sum_to_zero(a: &Mat<f64>) -> bool {
 }
 
 /// Groups of overlapping disks (connected components of the union), each as the indices of its
-/// disks. Disks of radius `r` around `c_i` overlap when `|c_i - c_j| <= 2 r`.
-fn groups(centers: &[C64], r: f64) -> Vec<Vec<usize>> {
+/// disks. Disks i and j overlap when `|c_i - c_j| <= r_i + r_j`.
+pub fn groups(centers: &[C64], radii: &[f64]) -> Vec<Vec<usize>> {
     let n = centers.len();
     let mut order: Vec<usize> = (0..n).collect();
     order.sort_by(|&a, &b| centers[a].re.total_cmp(&centers[b].re));
+    let rmax = radii.iter().fold(0.0f64, |m, &r| m.max(r));
     let mut parent: Vec<usize> = (0..n).collect();
     fn find(p: &mut [usize], mut x: usize) -> usize {
         while p[x] != x {
@@ -290,13 +95,14 @@ fn groups(centers: &[C64], r: f64) -> Vec<Vec<usize>> {
         }
         x
     }
-    let reach = (2.0 * r).next_up();
     for (k, &i) in order.iter().enumerate() {
+        let window = add_up(radii[i], rmax).next_up();
         for &j in &order[k + 1..] {
-            if centers[j].re - centers[i].re > reach {
+            if centers[j].re - centers[i].re > window {
                 break;
             }
-            if (centers[i] - centers[j]).norm() <= reach.next_up() {
+            let reach = add_up(radii[i], radii[j]).next_up();
+            if (centers[i] - centers[j]).norm() <= reach {
                 let (a, b) = (find(&mut parent, i), find(&mut parent, j));
                 parent[a] = b;
             }
@@ -310,8 +116,11 @@ fn groups(centers: &[C64], r: f64) -> Vec<Vec<usize>> {
     out.into_values().collect()
 }
 
-/// One disk enclosing the disks `idx` (centres `centers`, radius `r` each).
-fn hull(centers: &[C64], idx: &[usize], r: f64) -> C64AndRadius {
+/// One disk enclosing the disks `idx`.
+fn hull(d: &EigenDisks, idx: &[usize]) -> (C64, f64) {
+    if let [i] = idx {
+        return (d.centers[*i], d.radii[*i]);
+    }
     let (mut lo_re, mut hi_re, mut lo_im, mut hi_im) = (
         f64::INFINITY,
         f64::NEG_INFINITY,
@@ -319,25 +128,80 @@ fn hull(centers: &[C64], idx: &[usize], r: f64) -> C64AndRadius {
         f64::NEG_INFINITY,
     );
     for &i in idx {
-        lo_re = lo_re.min(centers[i].re);
-        hi_re = hi_re.max(centers[i].re);
-        lo_im = lo_im.min(centers[i].im);
-        hi_im = hi_im.max(centers[i].im);
+        let c = d.centers[i];
+        lo_re = lo_re.min(c.re);
+        hi_re = hi_re.max(c.re);
+        lo_im = lo_im.min(c.im);
+        hi_im = hi_im.max(c.im);
     }
     let c = C64::new(0.5 * (lo_re + hi_re), 0.5 * (lo_im + hi_im));
     let far = idx
         .iter()
-        .map(|&i| (centers[i] - c).norm().next_up())
+        .map(|&i| add_up((d.centers[i] - c).norm().next_up(), d.radii[i]))
         .fold(0.0f64, f64::max);
-    C64AndRadius {
-        center: c,
-        radius: add_up(far, r),
-    }
+    (c, far)
 }
 
-struct C64AndRadius {
-    center: C64,
-    radius: f64,
+/// The proven spectrum of `l` (a component's `L_CC`; `root`: the source component, whose
+/// translation zero is left out): `Err` with the reason when the eigenvalues cannot be
+/// separated usefully, or with the eigensolver's error (a halt among them).
+pub fn prove(l: &Mat<f64>, root: bool, halt: &Halt) -> Result<Proven, Unproven> {
+    let reason = |s: &str| Unproven::Reason(s.to_string());
+    if root && !rows_sum_to_zero(l) {
+        return Err(reason(
+            "its rows do not sum to exactly 0 in binary64, so the translation eigenvalue is not exact",
+        ));
+    }
+    let disks = eigen_disks(l, halt)?;
+    let scale = disks
+        .centers
+        .iter()
+        .fold(0.0f64, |m, z| m.max(z.norm()))
+        .max(f64::MIN_POSITIVE);
+    let widest = disks.radii.iter().fold(0.0f64, |m, &r| m.max(r));
+    if widest.is_nan() || widest >= 1e-3 * scale {
+        return Err(Unproven::Reason(format!(
+            "its eigenvalues are only enclosed to within {widest:.1e} (L_CC nearly defective)"
+        )));
+    }
+    let mut out = Vec::new();
+    let mut zero_found = false;
+    let holds_zero = |i: usize| disks.centers[i].norm() <= disks.radii[i];
+    for g in groups(&disks.centers, &disks.radii) {
+        if root && g.iter().any(|&i| holds_zero(i)) {
+            if g.len() != 1 || zero_found {
+                return Err(reason(
+                    "an eigenvalue other than the translation zero lies too close to 0 to be told apart",
+                ));
+            }
+            zero_found = true;
+            continue;
+        }
+        let (h, radius) = hull(&disks, &g);
+        let real = g.iter().all(|&i| disks.real_at(i, g.len() == 1));
+        if !real && h.im < 0.0 && h.im + radius < 0.0 {
+            continue; // the conjugate of a group kept in the upper half plane
+        }
+        let center = if real {
+            C64::new(h.re, 0.0)
+        } else {
+            C64::new(h.re, h.im.abs())
+        };
+        out.push(Disk {
+            center,
+            radius,
+            count: g.len(),
+            real,
+        });
+    }
+    if root && !zero_found {
+        return Err(reason("no enclosed eigenvalue is the translation zero"));
+    }
+    Ok(Proven {
+        disks,
+        groups: out,
+        translation_zero: root,
+    })
 }
 
 /// How much wider than proven the disks of a certificate are, so that a re-computation on
@@ -345,94 +209,38 @@ struct C64AndRadius {
 /// own proven disks inside them.
 pub const CERTIFICATE_WIDENING: f64 = 4.0;
 
-/// Encloses the eigenvalues of `c`'s `L_CC` for certificates: the root's translation zero left
-/// out, overlapping disks merged, complex pairs kept once (upper half plane), radii widened by
-/// [`CERTIFICATE_WIDENING`] plus a few units in the last place of the centre.
+/// Encloses the eigenvalues of `c`'s `L_CC` for certificates: its proven groups, radii widened
+/// by [`CERTIFICATE_WIDENING`] plus a few units in the last place of the centre.
 pub fn enclose(c: &Component) -> Enclosure {
     let n = c.len();
-    if n == 1 {
-        let l = c.laplacian[(0, 0)];
-        if c.root {
-            // The leader: its only eigenvalue is the translation zero.
-            return Enclosure::Disks(Vec::new());
-        }
-        return Enclosure::Disks(vec![Disk {
-            center: C64::new(l, 0.0),
-            radius: 0.0,
-            count: 1,
-            real: true,
-        }]);
-    }
-    if c.root && !rows_sum_to_zero(&c.laplacian) {
-        return whole(
-            n,
-            "its rows do not sum to exactly 0 in binary64, so the translation eigenvalue is not exact",
-        );
-    }
-    let disks = match eigen_disks(&c.laplacian) {
-        Ok(d) => d,
-        Err(why) => return whole(n, &why),
-    };
-    let scale = disks
-        .centers
-        .iter()
-        .fold(0.0f64, |m, z| m.max(z.norm()))
-        .max(f64::MIN_POSITIVE);
-    if disks.radius.is_nan() || disks.radius >= 1e-3 * scale {
-        return whole(
-            n,
-            &format!(
-                "its eigenvalues are only enclosed to within {:.1e} (L_CC nearly defective)",
-                disks.radius
-            ),
-        );
-    }
-    let mut out = Vec::new();
-    let mut zero_found = false;
-    for g in groups(&disks.centers, disks.radius) {
-        let h = hull(&disks.centers, &g, disks.radius);
-        let holds_zero = h.center.norm() <= h.radius;
-        if c.root && holds_zero {
-            if g.len() != 1 {
-                return whole(
-                    n,
-                    "an eigenvalue other than the translation zero lies too close to 0 to be told apart",
-                );
-            }
-            zero_found = true;
-            continue;
-        }
-        let real = disks.symmetric || (g.len() == 1 && disks.centers[g[0]].im == 0.0);
-        if !real && h.center.im < 0.0 {
-            continue; // the conjugate of a disk kept in the upper half plane
-        }
-        let center = if real {
-            C64::new(h.center.re, 0.0)
-        } else {
-            h.center
-        };
-        let ulp = mul_up(8.0 * f64::EPSILON, center.norm());
-        out.push(Disk {
-            center,
-            radius: add_up(mul_up(CERTIFICATE_WIDENING, h.radius), ulp),
-            count: g.len(),
-            real,
-        });
-    }
-    if c.root && !zero_found {
-        return whole(n, "no enclosed eigenvalue is the translation zero");
-    }
-    Enclosure::Disks(out)
-}
-
-fn whole(n: usize, why: &str) -> Enclosure {
-    Enclosure::Whole {
-        reason: format!("component of {n} ships certified whole: {why}"),
+    match &c.proven {
+        Ok(p) => Enclosure::Disks(
+            p.groups
+                .iter()
+                .map(|g| {
+                    let widen = if g.radius == 0.0 {
+                        0.0
+                    } else {
+                        add_up(
+                            mul_up(CERTIFICATE_WIDENING, g.radius),
+                            mul_up(8.0 * f64::EPSILON, g.center.norm()),
+                        )
+                    };
+                    Disk {
+                        radius: widen,
+                        ..*g
+                    }
+                })
+                .collect(),
+        ),
+        Err(why) => Enclosure::Whole {
+            reason: format!("component of {n} ships certified whole: {why}"),
+        },
     }
 }
 
 /// Checks that every eigenvalue of `c`'s `L_CC` (the root's translation zero excepted) lies in
-/// one of `disks`, from an independent computation of proven disks (what `verify` runs).
+/// one of `disks`, from `c`'s own proven disks (what `verify` runs, on its own computation).
 /// A real disk must hold only real eigenvalues. Returns the reason when it does not.
 pub fn covers(c: &Component, disks: &[Disk]) -> Result<(), String> {
     cover_usage(c, disks).map(|_| ())
@@ -444,7 +252,6 @@ pub fn covers(c: &Component, disks: &[Disk]) -> Result<(), String> {
 /// block of a certificate).
 pub fn cover_usage(c: &Component, disks: &[Disk]) -> Result<Vec<usize>, String> {
     let mut usage = vec![0usize; disks.len()];
-    let n = c.len();
     let inside = |z: C64, r: f64, d: &Disk| {
         let dist = (z - d.center).norm();
         if dist == 0.0 && r == 0.0 {
@@ -452,48 +259,28 @@ pub fn cover_usage(c: &Component, disks: &[Disk]) -> Result<Vec<usize>, String> 
         }
         add_up(dist.next_up(), r) <= d.radius
     };
-    if n == 1 {
-        let l = C64::new(c.laplacian[(0, 0)], 0.0);
-        if c.root {
-            return Ok(usage);
+    let proven = c
+        .proven
+        .as_ref()
+        .map_err(|e| format!("component {}: {e}", c.index))?;
+    let d = &proven.disks;
+    let mut isolated = vec![false; d.centers.len()];
+    for g in groups(&d.centers, &d.radii) {
+        if g.len() == 1 {
+            isolated[g[0]] = true;
         }
-        return if let Some(k) = disks.iter().position(|d| inside(l, 0.0, d)) {
-            usage[k] += 1;
-            Ok(usage)
-        } else {
-            Err(format!(
-                "the eigenvalue {} of component {} lies in no mode disk of the certificate",
-                l.re, c.index
-            ))
-        };
     }
-    if c.root && !rows_sum_to_zero(&c.laplacian) {
-        return Err(format!(
-            "component {}: its rows do not sum to exactly 0, so it cannot be certified by modes",
-            c.index
-        ));
-    }
-    let proven = eigen_disks(&c.laplacian).map_err(|e| format!("component {}: {e}", c.index))?;
-    let isolated: Vec<bool> = {
-        let mut iso = vec![false; proven.centers.len()];
-        for g in groups(&proven.centers, proven.radius) {
-            if g.len() == 1 {
-                iso[g[0]] = true;
-            }
-        }
-        iso
-    };
     let mut zero_seen = false;
-    for (i, &z) in proven.centers.iter().enumerate() {
-        let r = proven.radius;
-        if c.root && z.norm() <= r && !zero_seen && isolated[i] {
+    for (i, &z) in d.centers.iter().enumerate() {
+        let r = d.radii[i];
+        if proven.translation_zero && z.norm() <= r && !zero_seen && isolated[i] {
             zero_seen = true; // the translation zero: no mode
             continue;
         }
-        let real_here = proven.symmetric || (isolated[i] && z.im == 0.0);
+        let real_here = d.real_at(i, isolated[i]);
         let holder = disks
             .iter()
-            .position(|d| (inside(z, r, d) || inside(z.conj(), r, d)) && (!d.real || real_here));
+            .position(|k| (inside(z, r, k) || inside(z.conj(), r, k)) && (!k.real || real_here));
         if let Some(k) = holder {
             usage[k] += 1;
         } else {
@@ -502,7 +289,7 @@ pub fn cover_usage(c: &Component, disks: &[Disk]) -> Result<Vec<usize>, String> 
                  certificate{}",
                 c.index,
                 show(z),
-                if disks.iter().any(|d| d.real && inside(z, r, d)) {
+                if disks.iter().any(|k| k.real && inside(z, r, k)) {
                     " that may hold a complex eigenvalue (only real disks contain it)"
                 } else {
                     ""
@@ -510,7 +297,7 @@ pub fn cover_usage(c: &Component, disks: &[Disk]) -> Result<Vec<usize>, String> 
             ));
         }
     }
-    if c.root && !zero_seen {
+    if proven.translation_zero && !zero_seen {
         return Err(format!(
             "component {}: the translation zero could not be told apart from the other eigenvalues",
             c.index
@@ -600,10 +387,10 @@ mod tests {
         assert!(covers(&comps[0], &d[1..]).is_err());
     }
 
-    /// A directed ring with chords (circulant): complex pairs, enclosed by Bauer-Fike around
-    /// the Fourier closed form sum_j c_j w^{jk}.
+    /// A directed ring with chords (circulant): complex pairs, enclosed around the Fourier
+    /// closed form sum_j c_j w^{jk} with its rounding proven.
     #[test]
-    fn a_directed_ring_with_chords_is_enclosed_by_bauer_fike() {
+    fn a_directed_ring_with_chords_is_enclosed_by_its_fourier_formula() {
         let controller = generators::Controller {
             eta1: 0.8,
             eta2: 1.1,
@@ -612,6 +399,10 @@ mod tests {
         let fleet = generators::ring_with_chords(24, 1, 7, &controller).unwrap();
         let comps = components(&fleet).unwrap();
         assert_eq!(comps.len(), 1);
+        assert_eq!(
+            comps[0].proven.as_ref().unwrap().method(),
+            DiskMethod::Circulant
+        );
         let d = disks_of(&comps[0]);
         assert!(d.iter().any(|x| !x.real), "complex pairs expected");
         covers(&comps[0], &d).unwrap();
@@ -660,18 +451,18 @@ mod timing {
                     generators::ring_with_chords(n, 2, 1, &controller).unwrap(),
                 ),
             ] {
-                let comps = components(&fleet).unwrap();
-                let big = comps.iter().max_by_key(|c| c.len()).unwrap();
                 let t = std::time::Instant::now();
-                let e = enclose(big);
+                let comps = components(&fleet).unwrap();
                 let t1 = t.elapsed().as_secs_f64();
+                let big = comps.iter().max_by_key(|c| c.len()).unwrap();
+                let e = enclose(big);
                 let t = std::time::Instant::now();
                 let ok = match &e {
                     Enclosure::Disks(d) => covers(big, d).map(|_| d.len()),
                     Enclosure::Whole { reason } => Err(reason.clone()),
                 };
                 println!(
-                    "{what:>10} n = {n:>5}: enclose {t1:.3} s, covers {:.3} s, {ok:?}, radius {:?}",
+                    "{what:>10} n = {n:>5}: components and proven disks {t1:.3} s, covers {:.3} s, {ok:?}, radius {:?}",
                     t.elapsed().as_secs_f64(),
                     match &e {
                         Enclosure::Disks(d) => d.iter().map(|x| x.radius).fold(0.0, f64::max),

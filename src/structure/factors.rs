@@ -53,11 +53,11 @@ pub enum FactorKind {
     /// One eigenvalue `mu` of `L_CC` of a component pinned alike: 2 states for a real `mu`, 4 for
     /// a complex pair (`mu` is then the member with positive imaginary part).
     Mode {
-        /// The eigenvalue (a floating-point estimate unless `error` is 0).
+        /// The centre of the eigenvalue's proven enclosure (exact when `error` is 0).
         mu: C64,
         /// The component's common pinning gain.
         b: f64,
-        /// Floating-point estimate of the error of `mu` (0 when exact).
+        /// Proven: the eigenvalues it stands for are within this of `mu` (0 when exact).
         error: f64,
     },
     /// A whole component of the fleet (its ships are not pinned alike).
@@ -224,7 +224,9 @@ pub(crate) fn component_factors(
                 translation_root: translation,
             })
         };
-    match c.pinned_alike {
+    // A component pinned alike splits into its modes only where its eigenvalues are proven
+    // (the same groups its certificate's disks come from); otherwise it is one whole block.
+    match c.pinned_alike.filter(|_| c.proven.is_ok()) {
         Some(b) => {
             if c.root {
                 if paper {

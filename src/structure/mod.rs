@@ -26,12 +26,14 @@
 //! estimates of `L_CC` are floating point ([`modes`]); the rigorous enclosures a proof rests on
 //! are [`enclosure`], and [`decompose`] builds a certificate's blocks from them.
 
+pub mod circulant;
 pub mod components;
 pub mod decompose;
 pub mod eigen;
 pub mod enclosure;
 pub mod factors;
 pub mod modes;
+pub mod proven;
 
 use std::fmt;
 
@@ -43,6 +45,7 @@ pub use modes::{Eigenvalue, Spectrum, SpectrumMethod};
 
 use crate::model::graph::name_list;
 use crate::model::{DelaySystem, Fleet, Formulation};
+use crate::resources::halt::Halt;
 
 /// Why a structure could not be built.
 #[derive(Clone, Debug, PartialEq)]
@@ -55,6 +58,16 @@ pub enum StructureError {
     },
     /// An eigenvalue computation failed.
     Eigen(EigenError),
+    /// The run was interrupted or reached its deadline while the structure was built.
+    Stopped(EigenError),
+}
+
+impl StructureError {
+    /// True when the structure was not built because the run must stop (an interrupt or the
+    /// time limit), not because of the input.
+    pub fn is_stopped(&self) -> bool {
+        matches!(self, StructureError::Stopped(_))
+    }
 }
 
 impl fmt::Display for StructureError {
@@ -65,7 +78,7 @@ impl fmt::Display for StructureError {
                 "the communication graph has {} groups of ships that hear nobody outside their group, so it has no directed spanning tree; add links so that one ship's information reaches every ship",
                 sources.len()
             ),
-            StructureError::Eigen(e) => write!(f, "{e}"),
+            StructureError::Eigen(e) | StructureError::Stopped(e) => write!(f, "{e}"),
         }
     }
 }
@@ -74,7 +87,11 @@ impl std::error::Error for StructureError {}
 
 impl From<EigenError> for StructureError {
     fn from(e: EigenError) -> Self {
-        StructureError::Eigen(e)
+        if e.is_halt() {
+            StructureError::Stopped(e)
+        } else {
+            StructureError::Eigen(e)
+        }
     }
 }
 
@@ -97,11 +114,22 @@ impl Structure {
     /// The structure of `fleet`'s closed loop in `formulation` (`General` is taken as `Reduced`,
     /// as [`crate::model::closed_loop::closed_loop`] does).
     pub fn of_fleet(fleet: &Fleet, formulation: Formulation) -> Result<Structure, StructureError> {
+        Structure::of_fleet_until(fleet, formulation, &Halt::never())
+    }
+
+    /// [`Structure::of_fleet`], stopped when `halt` fires: [`StructureError::Stopped`] within
+    /// [`crate::resources::halt::POLL`] of an interrupt or the deadline, whatever the phase
+    /// (the bounded eigensolvers check it while they wait, the rest between components).
+    pub fn of_fleet_until(
+        fleet: &Fleet,
+        formulation: Formulation,
+        halt: &Halt,
+    ) -> Result<Structure, StructureError> {
         let formulation = match formulation {
             Formulation::Paper => Formulation::Paper,
             _ => Formulation::Reduced,
         };
-        let components = components::components(fleet)?;
+        let components = components::components_until(fleet, halt)?;
         let mut out = Vec::new();
         for c in &components {
             factors::component_factors(fleet, c, formulation, &mut out);
@@ -144,12 +172,21 @@ impl Structure {
             .sum()
     }
 
-    /// Every eigenvalue of the fleet's Laplacian (the union of the components' spectra),
-    /// repeated by multiplicity.
+    /// Every proven eigenvalue of the fleet's Laplacian (the union of the components' spectra),
+    /// repeated by multiplicity; a component without proven eigenvalues contributes none (see
+    /// [`Structure::unenclosed`]).
     pub fn laplacian_eigenvalues(&self) -> Vec<num_complex::Complex64> {
         self.components
             .iter()
             .flat_map(|c| c.spectrum.all())
+            .collect()
+    }
+
+    /// The components whose eigenvalues no proven enclosure separates, with why.
+    pub fn unenclosed(&self) -> Vec<(usize, &str)> {
+        self.components
+            .iter()
+            .filter_map(|c| c.spectrum.unproven.as_deref().map(|w| (c.index, w)))
             .collect()
     }
 

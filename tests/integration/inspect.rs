@@ -72,6 +72,7 @@ struct ComponentJson {
     symmetric: bool,
     upstream: Vec<usize>,
     eigenvalue_method: String,
+    eigenvalues_not_enclosed: Option<String>,
 }
 
 #[derive(Debug, Deserialize)]

@@ -16,6 +16,7 @@ mod reports;
 mod repro_model;
 mod repro_simulate;
 mod repro_spectral;
+mod repro_structure;
 mod simulate;
 mod sweep;
 mod verify;
