@@ -17,6 +17,7 @@ mod repro_certify;
 mod repro_model;
 mod repro_simulate;
 mod repro_spectral;
+mod repro_structure;
 mod simulate;
 mod sweep;
 mod verify;
