@@ -13,11 +13,9 @@
 //! can be read, the machine's memory is unknown and the default limit is the fixed
 //! [`FALLBACK_LIMIT_BYTES`] (4 GiB).
 //!
-//! Time is the other budget: [`halt`] carries the deadline and the stop flag to the layers
-//! below the criteria, and runs a computation without an iteration cap of its own so that it
-//! can be abandoned.
-
-pub mod halt;
+//! Time is the other budget: [`crate::stop`] carries the deadline and the stop flag to every
+//! layer, and runs a computation without an iteration cap of its own so that it can be
+//! abandoned.
 
 use std::fmt;
 

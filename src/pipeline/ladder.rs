@@ -121,7 +121,7 @@ pub struct Rung {
 
 impl Rung {
     /// A rung the climb did not start (`why`: the budget or a stop).
-    fn not_started(criterion: &dyn Criterion, floor: f64, why: Halt) -> Rung {
+    fn not_started(criterion: &dyn Criterion, floor: f64, why: Ending) -> Rung {
         Rung {
             spec: criterion.spec(),
             coverage: criterion.coverage(),
@@ -129,7 +129,7 @@ impl Rung {
             floor,
             solves: 0,
             seconds: 0.0,
-            end: if why == Halt::Stopped {
+            end: if why == Ending::Stopped {
                 RungEnd::NotStartedStopped
             } else {
                 RungEnd::NotStarted
@@ -273,7 +273,7 @@ pub fn climb(
 
 /// Why a climb stops before its last rung.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-enum Halt {
+enum Ending {
     /// Keep climbing.
     No,
     /// The budget ran out.
@@ -381,11 +381,11 @@ pub fn climb_with(
     );
     let halt = || {
         if settings.stop.now() {
-            Halt::Stopped
+            Ending::Stopped
         } else if Instant::now() >= budget_end {
-            Halt::Budget
+            Ending::Budget
         } else {
-            Halt::No
+            Ending::No
         }
     };
     let exact = exact_of(settings.bound);
@@ -402,8 +402,8 @@ pub fn climb_with(
         let criterion = settings.registry.build(spec, &context)?;
         let rung_start = Instant::now();
         let why = halt();
-        if why != Halt::No {
-            climbed.stopped |= why == Halt::Stopped;
+        if why != Ending::No {
+            climbed.stopped |= why == Ending::Stopped;
             let rung = Rung::not_started(criterion.as_ref(), climbed.floor, why);
             climbed.rungs.push(rung);
             continue;
@@ -470,7 +470,7 @@ struct RungSearch<'a> {
     /// The goal probed first (a fraction of the exact margin), when known.
     goal: Option<f64>,
     /// Whether the climb must end now, and why.
-    halt: &'a (dyn Fn() -> Halt + Sync),
+    halt: &'a (dyn Fn() -> Ending + Sync),
     /// Solves of the whole climb, for progress lines.
     count: &'a AtomicUsize,
 }
@@ -483,23 +483,23 @@ impl RungSearch<'_> {
         &self,
         tau: f64,
         found: &Mutex<Findings>,
-        halted: &Mutex<Halt>,
+        halted: &Mutex<Ending>,
         progress: Progress,
     ) -> ProbeResult {
         if tau <= self.floor {
             return ProbeResult::Proven { margin: 0.0 };
         }
-        let halt = |why: Halt| {
+        let halt = |why: Ending| {
             *halted.lock().unwrap_or_else(|e| e.into_inner()) = why;
             ProbeResult::Stopped
         };
         let why = (self.halt)();
-        if why != Halt::No {
+        if why != Ending::No {
             return halt(why);
         }
         let p = (self.prober)(self.criterion, tau);
         let why = (self.halt)();
-        if why != Halt::No && p.certificate.is_none() {
+        if why != Ending::No && p.certificate.is_none() {
             // The solve was cut by the budget or the stop: it decided nothing.
             return halt(why);
         }
@@ -531,7 +531,7 @@ fn run_rung(r: &RungSearch, progress: Progress) -> (Certification, RungEnd) {
         return (c, RungEnd::Searched);
     }
     let found = Mutex::new(Findings::default());
-    let halted = Mutex::new(Halt::No);
+    let halted = Mutex::new(Ending::No);
     let run = |tau: f64| r.probe(tau, &found, &halted, progress);
     let mut trace = Vec::new();
     let mut reached = None;
@@ -555,7 +555,7 @@ fn run_rung(r: &RungSearch, progress: Progress) -> (Certification, RungEnd) {
             converged: false,
             stopped: false,
         },
-        None if *halted.lock().unwrap_or_else(|e| e.into_inner()) != Halt::No => SearchOutcome {
+        None if *halted.lock().unwrap_or_else(|e| e.into_inner()) != Ending::No => SearchOutcome {
             lower: 0.0,
             upper: bound_value(r.bound, r.settings),
             probes: 0,
@@ -599,15 +599,15 @@ fn run_rung(r: &RungSearch, progress: Progress) -> (Certification, RungEnd) {
         .filter(|(t, res)| *t > lower && !matches!(res, ProbeResult::Proven { .. }))
         .map(|(t, _)| *t)
         .fold(bound_value(r.bound, r.settings), f64::min);
-    if halted != Halt::No {
+    if halted != Ending::No {
         c.search.converged = false;
     }
-    c.search.stopped = halted == Halt::Stopped;
+    c.search.stopped = halted == Ending::Stopped;
     let end = match (reached, halted) {
         (Some(_), _) => RungEnd::ReachedTarget,
-        (None, Halt::Budget) => RungEnd::Budget,
-        (None, Halt::Stopped) => RungEnd::Stopped,
-        (None, Halt::No) => RungEnd::Searched,
+        (None, Ending::Budget) => RungEnd::Budget,
+        (None, Ending::Stopped) => RungEnd::Stopped,
+        (None, Ending::No) => RungEnd::Searched,
     };
     (c, end)
 }

@@ -21,7 +21,7 @@ use super::modes::{from_proven, proven_or_reason, Spectrum};
 use super::StructureError;
 use crate::model::graph;
 use crate::model::{DelaySystem, Fleet};
-use crate::resources::halt::Halt;
+use crate::stop::Stop;
 
 /// One strongly connected component of the communication graph.
 #[derive(Clone, Debug)]
@@ -72,13 +72,13 @@ impl Component {
 /// of its `L_CC`. Errors when the graph has not exactly one source component (a validated
 /// fleet always has one: its spanning-tree roots).
 pub fn components(fleet: &Fleet) -> Result<Vec<Component>, StructureError> {
-    components_until(fleet, &Halt::never())
+    components_until(fleet, &Stop::never())
 }
 
 /// [`components`], stopped when `halt` fires ([`StructureError::Stopped`]). An eigensolver that
 /// fails otherwise leaves its component without proven eigenvalues (certified whole), not the
 /// fleet without a structure.
-pub fn components_until(fleet: &Fleet, halt: &Halt) -> Result<Vec<Component>, StructureError> {
+pub fn components_until(fleet: &Fleet, halt: &Stop) -> Result<Vec<Component>, StructureError> {
     let n = fleet.len();
     let out = graph::listeners(&fleet.adjacency);
     let (comp, count) = canonical_order(&out, graph::components(&out));

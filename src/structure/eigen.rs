@@ -9,8 +9,8 @@
 //! `tests/repro/inspect-ring200-alternating-pinning-schur-hang.json`); its symmetric QR
 //! iteration is capped only at `30 n^2` sweeps. Below [`INLINE_MAX`] rows faer uses the plain
 //! double-shift QR (`lahqr`, capped at `30 max(10, n)` iterations) and the call runs inline;
-//! from that size on it runs on a worker thread ([`crate::resources::halt::run_bounded`]) that is
-//! abandoned when the caller's [`Halt`] fires or after [`time_bound`], far beyond what the size
+//! from that size on it runs on a worker thread ([`crate::stop::run_bounded`]) that is
+//! abandoned when the caller's [`Stop`] fires or after [`time_bound`], far beyond what the size
 //! needs: the caller gets [`EigenError::Stopped`] and takes its safe path.
 //!
 //! Clustering matters because a multiple eigenvalue with a Jordan block of size `m` is computed
@@ -25,7 +25,7 @@ use std::time::Duration;
 use faer::Mat;
 use num_complex::Complex64 as C64;
 
-use crate::resources::halt::{run_bounded, Halt, Halted};
+use crate::stop::{run_bounded, Halted, Stop};
 
 /// Unit roundoff of binary64.
 pub const EPS: f64 = f64::EPSILON;
@@ -158,7 +158,7 @@ fn check_finite_real(a: &Mat<f64>, what: &str) -> Result<(), EigenError> {
 pub fn bounded<T: Send + 'static>(
     n: usize,
     what: &str,
-    halt: &Halt,
+    halt: &Stop,
     work: impl FnOnce() -> Option<T> + Send + 'static,
 ) -> Result<T, EigenError> {
     let stopped = |why| EigenError::Stopped {
@@ -180,11 +180,11 @@ pub fn bounded<T: Send + 'static>(
 
 /// Eigenvalues of a real square matrix.
 pub fn eig_real(a: &Mat<f64>, what: &str) -> Result<Vec<C64>, EigenError> {
-    eig_real_until(a, what, &Halt::never())
+    eig_real_until(a, what, &Stop::never())
 }
 
 /// [`eig_real`], abandoned when `halt` fires.
-pub fn eig_real_until(a: &Mat<f64>, what: &str, halt: &Halt) -> Result<Vec<C64>, EigenError> {
+pub fn eig_real_until(a: &Mat<f64>, what: &str, halt: &Stop) -> Result<Vec<C64>, EigenError> {
     if a.nrows() == 0 {
         return Ok(Vec::new());
     }
@@ -197,11 +197,11 @@ pub fn eig_real_until(a: &Mat<f64>, what: &str, halt: &Halt) -> Result<Vec<C64>,
 
 /// Eigenvalues of a complex square matrix.
 pub fn eig_complex(a: &Mat<C64>, what: &str) -> Result<Vec<C64>, EigenError> {
-    eig_complex_until(a, what, &Halt::never())
+    eig_complex_until(a, what, &Stop::never())
 }
 
 /// [`eig_complex`], abandoned when `halt` fires.
-pub fn eig_complex_until(a: &Mat<C64>, what: &str, halt: &Halt) -> Result<Vec<C64>, EigenError> {
+pub fn eig_complex_until(a: &Mat<C64>, what: &str, halt: &Stop) -> Result<Vec<C64>, EigenError> {
     if a.nrows() == 0 {
         return Ok(Vec::new());
     }
@@ -223,11 +223,11 @@ pub fn eig_complex_until(a: &Mat<C64>, what: &str, halt: &Halt) -> Result<Vec<C6
 
 /// Eigenvalues of a real symmetric matrix (only its lower triangle is read), ascending.
 pub fn eig_symmetric(a: &Mat<f64>, what: &str) -> Result<Vec<f64>, EigenError> {
-    eig_symmetric_until(a, what, &Halt::never())
+    eig_symmetric_until(a, what, &Stop::never())
 }
 
 /// [`eig_symmetric`], abandoned when `halt` fires.
-pub fn eig_symmetric_until(a: &Mat<f64>, what: &str, halt: &Halt) -> Result<Vec<f64>, EigenError> {
+pub fn eig_symmetric_until(a: &Mat<f64>, what: &str, halt: &Stop) -> Result<Vec<f64>, EigenError> {
     if a.nrows() == 0 {
         return Ok(Vec::new());
     }

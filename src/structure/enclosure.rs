@@ -24,7 +24,7 @@ use num_complex::Complex64 as C64;
 use super::components::Component;
 use super::proven::{add_up, eigen_disks, mul_up, DiskMethod, EigenDisks, Unproven};
 use crate::exact::dyadic::Dyadic;
-use crate::resources::halt::Halt;
+use crate::stop::Stop;
 
 /// A disk `|mu - center| <= radius` holding `count` eigenvalues of `L_CC` (for a complex pair:
 /// the upper member; the block of a pair covers its conjugate too).
@@ -145,7 +145,7 @@ fn hull(d: &EigenDisks, idx: &[usize]) -> (C64, f64) {
 /// The proven spectrum of `l` (a component's `L_CC`; `root`: the source component, whose
 /// translation zero is left out): `Err` with the reason when the eigenvalues cannot be
 /// separated usefully, or with the eigensolver's error (a halt among them).
-pub fn prove(l: &Mat<f64>, root: bool, halt: &Halt) -> Result<Proven, Unproven> {
+pub fn prove(l: &Mat<f64>, root: bool, halt: &Stop) -> Result<Proven, Unproven> {
     let reason = |s: &str| Unproven::Reason(s.to_string());
     if root && !rows_sum_to_zero(l) {
         return Err(reason(

@@ -45,7 +45,7 @@ pub use modes::{Eigenvalue, Spectrum, SpectrumMethod};
 
 use crate::model::graph::name_list;
 use crate::model::{DelaySystem, Fleet, Formulation};
-use crate::resources::halt::Halt;
+use crate::stop::Stop;
 
 /// Why a structure could not be built.
 #[derive(Clone, Debug, PartialEq)]
@@ -114,16 +114,16 @@ impl Structure {
     /// The structure of `fleet`'s closed loop in `formulation` (`General` is taken as `Reduced`,
     /// as [`crate::model::closed_loop::closed_loop`] does).
     pub fn of_fleet(fleet: &Fleet, formulation: Formulation) -> Result<Structure, StructureError> {
-        Structure::of_fleet_until(fleet, formulation, &Halt::never())
+        Structure::of_fleet_until(fleet, formulation, &Stop::never())
     }
 
     /// [`Structure::of_fleet`], stopped when `halt` fires: [`StructureError::Stopped`] within
-    /// [`crate::resources::halt::POLL`] of an interrupt or the deadline, whatever the phase
+    /// [`crate::stop::POLL`] of an interrupt or the deadline, whatever the phase
     /// (the bounded eigensolvers check it while they wait, the rest between components).
     pub fn of_fleet_until(
         fleet: &Fleet,
         formulation: Formulation,
-        halt: &Halt,
+        halt: &Stop,
     ) -> Result<Structure, StructureError> {
         let formulation = match formulation {
             Formulation::Paper => Formulation::Paper,

@@ -20,7 +20,7 @@ use num_complex::Complex64 as C64;
 use super::eigen::EigenError;
 use super::enclosure::{prove, Proven};
 use super::proven::{DiskMethod, Unproven};
-use crate::resources::halt::Halt;
+use crate::stop::Stop;
 
 /// How a component's eigenvalues were obtained.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -142,7 +142,7 @@ pub fn from_proven(proven: &Result<Proven, String>, root: bool) -> Spectrum {
 /// source component, whose translation zero is left out). An error when no proven enclosure
 /// separates them ([`EigenError::NotEnclosed`]): never an unproven number.
 pub fn spectrum(l: &Mat<f64>, root: bool) -> Result<Spectrum, EigenError> {
-    match proven_or_reason(l, root, &Halt::never())? {
+    match proven_or_reason(l, root, &Stop::never())? {
         Ok(p) => Ok(from_proven(&Ok(p), root)),
         Err(reason) => Err(EigenError::NotEnclosed {
             matrix: "a strongly connected block of the Laplacian".into(),
@@ -156,7 +156,7 @@ pub fn spectrum(l: &Mat<f64>, root: bool) -> Result<Spectrum, EigenError> {
 pub fn proven_or_reason(
     l: &Mat<f64>,
     root: bool,
-    halt: &Halt,
+    halt: &Stop,
 ) -> Result<Result<Proven, String>, EigenError> {
     match prove(l, root, halt) {
         Ok(p) => Ok(Ok(p)),
@@ -261,7 +261,7 @@ mod tests {
         let e = spectrum(&l, false).unwrap_err();
         assert!(matches!(e, EigenError::NotEnclosed { .. }), "{e:?}");
         assert!(e.to_string().contains("defective"), "{e}");
-        let s = from_proven(&proven_or_reason(&l, false, &Halt::never()).unwrap(), false);
+        let s = from_proven(&proven_or_reason(&l, false, &Stop::never()).unwrap(), false);
         assert_eq!(s.method, SpectrumMethod::Unproven);
         assert!(s.eigenvalues.is_empty() && s.unproven.is_some());
     }

@@ -32,7 +32,7 @@ use num_complex::Complex64 as C64;
 
 use super::circulant;
 use super::eigen::{bounded, EigenError};
-use crate::resources::halt::Halt;
+use crate::stop::Stop;
 
 /// Which disks hold only real eigenvalues.
 #[derive(Clone, Debug, PartialEq)]
@@ -131,7 +131,7 @@ fn reason(s: impl Into<String>) -> Unproven {
 }
 
 /// Proven disks of a symmetric matrix (Weyl's theorem with a non-orthonormal basis).
-fn symmetric_disks(a: &Mat<f64>, halt: &Halt) -> Result<EigenDisks, Unproven> {
+fn symmetric_disks(a: &Mat<f64>, halt: &Stop) -> Result<EigenDisks, Unproven> {
     let n = a.nrows();
     let owned = a.clone();
     let (v, d) = bounded(n, "a symmetric block of the Laplacian", halt, move || {
@@ -235,7 +235,7 @@ fn balancing(a: &Mat<f64>) -> Vec<f64> {
 
 /// Proven disks of any real matrix (Bauer-Fike with an approximate inverse of the eigenvectors
 /// of the balanced matrix, mapped back exactly).
-fn general_disks(a: &Mat<f64>, halt: &Halt) -> Result<EigenDisks, Unproven> {
+fn general_disks(a: &Mat<f64>, halt: &Stop) -> Result<EigenDisks, Unproven> {
     let n = a.nrows();
     let s = balancing(a);
     let balanced = Mat::from_fn(n, n, |i, j| a[(i, j)] * s[j] / s[i]);
@@ -335,7 +335,7 @@ fn circulant_disks(c: &[f64]) -> EigenDisks {
 /// The proven disks of `a`'s eigenvalues: a `1 x 1` matrix exactly, a circulant by its Fourier
 /// formula, a symmetric matrix by Weyl, any other by Bauer-Fike; `halt` abandons the
 /// eigensolver.
-pub fn eigen_disks(a: &Mat<f64>, halt: &Halt) -> Result<EigenDisks, Unproven> {
+pub fn eigen_disks(a: &Mat<f64>, halt: &Stop) -> Result<EigenDisks, Unproven> {
     let n = a.nrows();
     if n == 0 {
         return Ok(EigenDisks {
@@ -394,7 +394,7 @@ mod tests {
         }
         a[(0, 5)] = 5001.0;
         let l = crate::model::graph::laplacian(&a);
-        let d = eigen_disks(&l, &Halt::never()).unwrap();
+        let d = eigen_disks(&l, &Stop::never()).unwrap();
         assert_eq!(d.method, DiskMethod::General);
         let truth = [
             0.0,

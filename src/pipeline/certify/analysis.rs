@@ -12,6 +12,7 @@ use crate::report::SystemSummary;
 use crate::spectral::stability::DelayFreeStability;
 use crate::spectral::summary::analyse_split;
 use crate::spectral::{self, DelayMargin, MarginSettings};
+use crate::stop::Stop;
 use crate::structure::Structure;
 
 /// What is known exactly before any solve.
@@ -32,13 +33,15 @@ pub struct Analysis {
 }
 
 /// The exact split, the summary, the decision at `tau = 0` and the exact margin of `loaded`.
-pub fn analyse(loaded: &Loaded, progress: Progress) -> Analysis {
+/// Stopped (`--time-limit`, Ctrl-C) during the split, it falls back to the cheap split by state
+/// components and skips the margin, so that the run ends at once with nothing certified.
+pub fn analyse(loaded: &Loaded, stop: &Stop, progress: Progress) -> Analysis {
     let sys = &loaded.system;
     let plant = &loaded.topology.plant;
     progress(&ProgressEvent::Stage("structure".into()));
     let t0 = Instant::now();
     let structure = match plant {
-        Plant::Fleet(fleet) => Structure::of_fleet(fleet, sys.formulation),
+        Plant::Fleet(fleet) => Structure::of_fleet_until(fleet, sys.formulation, stop),
         Plant::General(_) => Ok(Structure::of_system(sys)),
     };
     // No split (an eigenvalue iteration failed): the whole closed loop as one block.
@@ -53,11 +56,14 @@ pub fn analyse(loaded: &Loaded, progress: Progress) -> Analysis {
         ),
     };
     progress(&ProgressEvent::Stage("exact delay margin".into()));
-    let margin =
+    let margin = if stop.now() {
+        MarginOutcome::Failed("stopped before the exact margin (time limit or interrupt)".into())
+    } else {
         match spectral::exact_margin_of_split(plant, &structure, &MarginSettings::default()) {
             Ok(m) => MarginOutcome::Computed(Box::new(m)),
             Err(e) => MarginOutcome::Failed(e.to_string()),
-        };
+        }
+    };
     let bound = match (&delay_free, margin.delay_margin()) {
         (DelayFreeStability::Unstable { .. }, _) => KnownBound::DelayFreeUnstable,
         (_, Some(DelayMargin::Finite(t))) => KnownBound::ExactMargin(t),

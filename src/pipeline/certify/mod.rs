@@ -230,7 +230,7 @@ pub fn certify_with(
     let context = context_of(request, &stop);
     let chosen = search::choose(request, registry, &context)?;
     let loaded = load(&request.load)?;
-    let analysis = analysis::analyse(&loaded, progress);
+    let analysis = analysis::analyse(&loaded, &stop, progress);
     let plant = &loaded.topology.plant;
     let fleet = match plant {
         Plant::Fleet(f) => Some(f),
