@@ -221,13 +221,21 @@ impl Theorem {
     }
 }
 
+/// Which half of the auxiliary variable a structure matrix is moved into.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Half {
+    /// `[L; 0]`.
+    Upper,
+    /// `[0; R]`.
+    Lower,
+}
+
 /// `[L; 0]` or `[0; R]`: a structure matrix moved into one half of a matrix twice the size.
-fn embed(m: &Mat<f64>, upper: bool) -> Mat<f64> {
+fn embed(m: &Mat<f64>, half: Half) -> Mat<f64> {
     let z = Mat::zeros(m.nrows(), m.ncols());
-    if upper {
-        stack(&[m.clone(), z])
-    } else {
-        stack(&[z, m.clone()])
+    match half {
+        Half::Upper => stack(&[m.clone(), z]),
+        Half::Lower => stack(&[z, m.clone()]),
     }
 }
 
@@ -246,7 +254,7 @@ fn term_expr(th: &Theorem, vars: &[SymVar], t: &Term, scale: f64) -> MatExpr {
     let c = t.coefficient() / scale;
     let (l, r) = match th.unknowns[t.var].kind {
         Kind::Symmetric => (t.left.clone(), t.right.clone()),
-        Kind::General => (embed(&t.left, true), embed(&t.right, false)),
+        Kind::General => (embed(&t.left, Half::Upper), embed(&t.right, Half::Lower)),
     };
     let e = MatExpr::var(vars[t.var])
         .left_mul(&l.transpose().to_owned())
@@ -281,7 +289,7 @@ fn normalisation(th: &Theorem, vars: &[SymVar]) -> ScalarExpr {
         for t in &lmi.terms {
             let (l, r) = match th.unknowns[t.var].kind {
                 Kind::Symmetric => (t.left.clone(), t.right.clone()),
-                Kind::General => (embed(&t.left, true), embed(&t.right, false)),
+                Kind::General => (embed(&t.left, Half::Upper), embed(&t.right, Half::Lower)),
             };
             // tr(L^T V R) = tr(V R L^T), tr(R^T V^T L) = tr(V L R^T) for a symmetric V.
             let mut w = &r * l.transpose();

@@ -11,7 +11,7 @@
 //! delayed positions from the history through the state slots the fleet model names; it knows
 //! nothing of the models' state layouts.
 
-use super::dde::{History, Loc};
+use super::dde::{History, Limit, Loc};
 use super::profiles::LinkProfile;
 use crate::model::scenario::reference::Reference;
 
@@ -48,7 +48,7 @@ pub struct Coupling {
 }
 
 impl Coupling {
-    /// Writes the commanded accelerations `u[i]` at time `t` (with `left`: just before `t`,
+    /// Writes the commanded accelerations `u[i]` at time `t` (with [`Limit::Left`]: just before `t`,
     /// where a piecewise delay profile jumps), given the current positions `pos[i]` and
     /// velocities `vel[i]`, the history, and `slots(i)`: the two state components that hold
     /// ship i's position (read from the history for delayed data).
@@ -56,7 +56,7 @@ impl Coupling {
     pub fn accelerations(
         &self,
         t: f64,
-        left: bool,
+        limit: Limit,
         pos: &[[f64; 2]],
         vel: &[[f64; 2]],
         hist: &History,
@@ -71,7 +71,7 @@ impl Coupling {
         }
         let mut cache: Option<(f64, Loc)> = None;
         for l in &self.links {
-            let s = l.profile.source_time_side(t, left);
+            let s = l.profile.source_time_side(t, limit);
             let (pi, pj) = if s >= t - 1e-12 {
                 // No delay: the current state.
                 (pos[l.to], pos[l.from])

@@ -22,6 +22,17 @@
 //! last complete history piece (a delay shorter than the step), the last piece is extrapolated;
 //! callers keep `h <= min delay` whenever the delay is not tiny so that this never happens.
 
+/// Which value a right-hand side takes at a time where a delay profile jumps: the limit from
+/// the left (`t-`, the last stage of a step that ends on a breakpoint) or the value at `t`
+/// itself (the right limit, every other evaluation).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Limit {
+    /// Just before `t`.
+    Left,
+    /// At `t` (and just after it).
+    At,
+}
+
 /// The solution before the start time `t0 = 0`: `x(t) = x0 + slope * t` for `t <= 0`
 /// (constant when `slope` is zero, constant velocity for positions).
 #[derive(Clone, Debug)]

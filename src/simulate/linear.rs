@@ -4,7 +4,7 @@
 //! `[x, y, vx, vy]` at `4 i .. 4 i + 4`; everything else goes through [`FleetModel`].
 
 use super::coupling::Coupling;
-use super::dde::{DdeSystem, History};
+use super::dde::{DdeSystem, History, Limit};
 use super::fleet_model::{FleetModel, ShipStart};
 use crate::model::scenario::ModelKind;
 
@@ -51,17 +51,17 @@ impl DdeSystem for LinearFleet {
     }
 
     fn rhs(&mut self, t: f64, x: &[f64], hist: &History, dx: &mut [f64]) {
-        self.eval(t, false, x, hist, dx);
+        self.eval(t, Limit::At, x, hist, dx);
     }
 
     fn rhs_left(&mut self, t: f64, x: &[f64], hist: &History, dx: &mut [f64]) {
-        self.eval(t, true, x, hist, dx);
+        self.eval(t, Limit::Left, x, hist, dx);
     }
 }
 
 impl LinearFleet {
-    /// The right-hand side at `t` (with `left`: just before `t`).
-    fn eval(&mut self, t: f64, left: bool, x: &[f64], hist: &History, dx: &mut [f64]) {
+    /// The right-hand side at `t` (with [`Limit::Left`]: just before `t`).
+    fn eval(&mut self, t: f64, limit: Limit, x: &[f64], hist: &History, dx: &mut [f64]) {
         let n = self.coupling.n;
         for i in 0..n {
             self.pos[i] = [x[slot(i, X)], x[slot(i, Y)]];
@@ -69,7 +69,7 @@ impl LinearFleet {
         }
         self.coupling.accelerations(
             t,
-            left,
+            limit,
             &self.pos,
             &self.vel,
             hist,

@@ -9,6 +9,7 @@
 //! Each profile also says where the integrator must land ([`Grid`]) and how far back it reads,
 //! so that the history can be pruned and the step count known before a run starts.
 
+use super::dde::Limit;
 use crate::model::scenario::delay_profile::DelayProfileSpec;
 
 /// SplitMix64 output function applied to one 64-bit word.
@@ -78,12 +79,15 @@ impl Grid {
 }
 
 /// The index k of the interval `[offset + k period, offset + (k + 1) period)` holding `t`, or
-/// with `left` the one holding `t-` (the same multiplication as [`Grid`], so a breakpoint the
+/// with [`Limit::Left`] the one holding `t-` (the same multiplication as [`Grid`], so a breakpoint the
 /// integrator landed on is on the boundary exactly). Negative times give 0.
-fn interval(t: f64, offset: f64, period: f64, left: bool) -> u64 {
+fn interval(t: f64, offset: f64, period: f64, limit: Limit) -> u64 {
     let at = |k: f64| offset + k * period;
     let mut k = ((t - offset) / period).floor().max(0.0);
-    let inside = |k: f64| if left { at(k) < t } else { at(k) <= t };
+    let inside = |k: f64| match limit {
+        Limit::Left => at(k) < t,
+        Limit::At => at(k) <= t,
+    };
     while k > 0.0 && !inside(k) {
         k -= 1.0;
     }
@@ -176,11 +180,11 @@ impl LinkProfile {
 
     /// The delay `tau_ij(t)` at time `t` (for loss: the transport delay, without the hold).
     pub fn delay(&self, t: f64) -> f64 {
-        self.delay_side(t, false)
+        self.delay_side(t, Limit::At)
     }
 
-    /// The delay at `t`, or with `left` just before `t` (where a piecewise profile jumps).
-    pub fn delay_side(&self, t: f64, left: bool) -> f64 {
+    /// The delay at `t`, or with [`Limit::Left`] just before `t` (where a piecewise profile jumps).
+    pub fn delay_side(&self, t: f64, limit: Limit) -> f64 {
         match self.spec {
             DelayProfileSpec::Constant | DelayProfileSpec::Loss { .. } => self.nominal,
             DelayProfileSpec::Fixed(_) | DelayProfileSpec::PerLink { period: None, .. } => {
@@ -198,7 +202,7 @@ impl LinkProfile {
                 dwell: period,
                 ..
             } => {
-                let k = interval(t, 0.0, period, left);
+                let k = interval(t, 0.0, period, limit);
                 low + (high - low) * unit(self.seed, self.stream, k)
             }
             DelayProfileSpec::Sine { mean, amp, period } => {
@@ -208,7 +212,7 @@ impl LinkProfile {
                 if t <= 0.0 {
                     return 0.0;
                 }
-                let k = interval(t, 0.0, period, left) as f64;
+                let k = interval(t, 0.0, period, limit) as f64;
                 height * ((t - k * period) / period).clamp(0.0, 1.0)
             }
         }
@@ -216,23 +220,23 @@ impl LinkProfile {
 
     /// The time stamp of the data the receiver uses at time `t`.
     pub fn source_time(&self, t: f64) -> f64 {
-        self.source_time_side(t, false)
+        self.source_time_side(t, Limit::At)
     }
 
-    /// The time stamp of the data used at `t`, or with `left` just before `t` (where it jumps).
-    pub fn source_time_side(&self, t: f64, left: bool) -> f64 {
+    /// The time stamp of the data used at `t`, or with [`Limit::Left`] just before `t` (where it jumps).
+    pub fn source_time_side(&self, t: f64, limit: Limit) -> f64 {
         match self.spec {
             DelayProfileSpec::Loss {
                 probability,
                 period,
             } => {
                 // Packet k is sent at k T and arrives at k T + tau; lost with probability P.
-                if t - self.nominal < 0.0 || (left && t - self.nominal <= 0.0) {
+                if t - self.nominal < 0.0 || (limit == Limit::Left && t - self.nominal <= 0.0) {
                     // Nothing sent yet after the start: the pre-start history (sampled at k T < 0
                     // is not modelled; use the delayed value).
                     return t - self.nominal;
                 }
-                let mut k = interval(t, self.nominal, period, left);
+                let mut k = interval(t, self.nominal, period, limit);
                 for _ in 0..LOSS_HOLD {
                     if unit(self.seed, self.stream, k) >= probability {
                         return k as f64 * period;
@@ -245,7 +249,7 @@ impl LinkProfile {
                 }
                 k as f64 * period
             }
-            _ => t - self.delay_side(t, left),
+            _ => t - self.delay_side(t, limit),
         }
     }
 
@@ -354,10 +358,10 @@ mod tests {
         let c = LinkProfile::new(&sw, 0.0, 2, 5);
         for k in 0..4000 {
             let t = k as f64 * 0.0123;
-            for left in [false, true] {
-                let d = a.delay_side(t, left);
+            for limit in [Limit::At, Limit::Left] {
+                let d = a.delay_side(t, limit);
                 assert!((0.0..=0.8).contains(&d), "sawtooth at {t}: {d}");
-                let d = b.delay_side(t, left);
+                let d = b.delay_side(t, limit);
                 assert!((0.1..=1.2).contains(&d), "switching at {t}: {d}");
             }
             // Its own seed: the run's seed does not matter; one delay for every link.
@@ -366,12 +370,14 @@ mod tests {
         // At a drop: H just before, 0 just after.
         let g = a.grid().unwrap();
         let t = g.next_after(10.0).unwrap();
-        assert!((a.delay_side(t, true) - 0.8).abs() < 1e-12 && a.delay_side(t, false) == 0.0);
+        assert!(
+            (a.delay_side(t, Limit::Left) - 0.8).abs() < 1e-12 && a.delay_side(t, Limit::At) == 0.0
+        );
         // Piecewise constant between redraws, redrawn at the grid times.
         let g = b.grid().unwrap();
         let t = g.next_after(5.0).unwrap();
-        assert_eq!(b.delay_side(t, true), b.delay(t - 0.1));
-        assert_eq!(b.delay_side(t, false), b.delay(t + 0.1));
+        assert_eq!(b.delay_side(t, Limit::Left), b.delay(t - 0.1));
+        assert_eq!(b.delay_side(t, Limit::At), b.delay(t + 0.1));
     }
 
     /// `x' = -a x(t - tau(t))` for one link's profile, with `x = 1` before 0.
@@ -381,8 +387,8 @@ mod tests {
     }
 
     impl Scalar {
-        fn eval(&self, t: f64, left: bool, x: &[f64], hist: &History, dx: &mut [f64]) {
-            let s = self.p.source_time_side(t, left);
+        fn eval(&self, t: f64, limit: Limit, x: &[f64], hist: &History, dx: &mut [f64]) {
+            let s = self.p.source_time_side(t, limit);
             let v = if s >= t - 1e-12 {
                 x[0]
             } else {
@@ -397,10 +403,10 @@ mod tests {
             1
         }
         fn rhs(&mut self, t: f64, x: &[f64], hist: &History, dx: &mut [f64]) {
-            self.eval(t, false, x, hist, dx)
+            self.eval(t, Limit::At, x, hist, dx)
         }
         fn rhs_left(&mut self, t: f64, x: &[f64], hist: &History, dx: &mut [f64]) {
-            self.eval(t, true, x, hist, dx)
+            self.eval(t, Limit::Left, x, hist, dx)
         }
     }
 

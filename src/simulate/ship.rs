@@ -17,7 +17,7 @@
 //! else goes through [`FleetModel`].
 
 use super::coupling::Coupling;
-use super::dde::{DdeSystem, History};
+use super::dde::{DdeSystem, History, Limit};
 use super::fleet_model::{FleetModel, ShipStart};
 use crate::model::scenario::{ModelKind, ShipParams};
 
@@ -77,17 +77,17 @@ impl DdeSystem for ShipFleet {
     }
 
     fn rhs(&mut self, t: f64, x: &[f64], hist: &History, dx: &mut [f64]) {
-        self.eval(t, false, x, hist, dx);
+        self.eval(t, Limit::At, x, hist, dx);
     }
 
     fn rhs_left(&mut self, t: f64, x: &[f64], hist: &History, dx: &mut [f64]) {
-        self.eval(t, true, x, hist, dx);
+        self.eval(t, Limit::Left, x, hist, dx);
     }
 }
 
 impl ShipFleet {
-    /// The right-hand side at `t` (with `left`: just before `t`).
-    fn eval(&mut self, t: f64, left: bool, x: &[f64], hist: &History, dx: &mut [f64]) {
+    /// The right-hand side at `t` (with [`Limit::Left`]: just before `t`).
+    fn eval(&mut self, t: f64, limit: Limit, x: &[f64], hist: &History, dx: &mut [f64]) {
         let n = self.coupling.n;
         for i in 0..n {
             let (v, psi) = (x[slot(i, V)], x[slot(i, PSI)]);
@@ -96,7 +96,7 @@ impl ShipFleet {
         }
         self.coupling.accelerations(
             t,
-            left,
+            limit,
             &self.pos,
             &self.vel,
             hist,
